@@ -1,0 +1,1 @@
+//! blurnav-baselines: baseline obstacle maps (ground-truth depth, optical flow, learned depth).

@@ -1,0 +1,1 @@
+//! blurnav-eval: Closed-loop trials, methods, metrics, benchmark and reports.

@@ -1,0 +1,1 @@
+//! blurnav-focus: Perception: event frames, sharpness maps, free space, velocity commands.

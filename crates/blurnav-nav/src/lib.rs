@@ -1,0 +1,1 @@
+//! blurnav-nav: Quadrotor model, PID velocity tracking, collisions.

@@ -1,0 +1,1 @@
+//! blurnav-scene: Forest scenes: seeded generator, geometry, materials, scene files, collision queries.

@@ -1,0 +1,1 @@
+//! blurnav-viz: Pictures and plots: colour maps, triptychs, trajectory plots, GIFs.
