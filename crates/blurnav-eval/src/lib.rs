@@ -1,1 +1,45 @@
-//! blurnav-eval: Closed-loop trials, methods, metrics, benchmark and reports.
+//! # blurnav-eval
+//!
+//! The closed loop and everything measured on it. One [`BlurnavConfig`]
+//! holds every parameter of every stage; a trial ([`run_trial`]) flies a
+//! quadrotor from a start to a goal through a forest, and at every control
+//! step a method's [`MapSource`] looks at the scene from the moving camera
+//! and returns the shared policy's velocity command. For the event-camera
+//! methods that means: render a few sub-frames over the 1 ms window,
+//! emulate the sensor from a random steady-state phase (DESIGN §4's fast
+//! mode), and run the sharpness perception, whose wall-clock time alone is
+//! the "run time" of the paper's Table 1. [`run_demo`] flies the default
+//! trial and writes `summary.json`, `trajectory.png` and triptychs.
+//!
+//! ```
+//! use blurnav_eval::{BlurnavConfig, Method};
+//! let config = BlurnavConfig::from_toml_str("[camera]\nf_number = 2.8\n")?;
+//! assert_eq!(config.camera.f_number, 2.8);
+//! assert_eq!(Method::Defocus.f_number(&config), 2.8);
+//! let err = BlurnavConfig::from_toml_str("[camera]\nf_number = -1.0\n").unwrap_err();
+//! assert!(err.to_string().contains("camera.f_number"), "{err}");
+//! # Ok::<(), blurnav_eval::EvalError>(())
+//! ```
+
+mod config;
+mod demo;
+mod error;
+mod method;
+mod plot;
+mod trial;
+
+pub use config::{BlurnavConfig, TrialConfig};
+pub use demo::{
+    DEMO_FRAME_COUNT, DemoProgress, DemoResult, DemoSummary, DemoTiming, percentile_sorted,
+    run_demo,
+};
+pub use error::EvalError;
+pub use method::{
+    EventSource, MapSource, Method, Observation, PINHOLE_F_NUMBER, Snapshot, WindowMotion,
+    map_source,
+};
+pub use plot::{TRAJECTORY_PNG_PX, top_view, trajectory_png};
+pub use trial::{
+    CollisionRecord, CommandRecord, Outcome, StepRecord, StepView, TrialResult, TrialSpec,
+    run_trial, run_trial_with,
+};

@@ -1,1 +1,171 @@
-//! blurnav-io: Readers and writers for event recordings: AEDAT4, AEDAT2/3, EVT2/3, DAT, text, npy, HDF5.
+//! # blurnav-io
+//!
+//! Read and write the files event cameras and datasets produce, so that
+//! blurnav's perception runs on real recordings: iniVation AEDAT4 (DV) and
+//! AEDAT 2.0/3.1, Prophesee EVT 2.0/2.1/3.0 raw and DAT, `t x y p` text and
+//! CSV, NumPy `.npy`. The format is told by the content (magic bytes, the
+//! `%` header) with the extension as a hint.
+//!
+//! Every reader is a streaming state machine: [`open`] returns an
+//! [`EventReader`] whose [`next_batch`](EventReader::next_batch) refills the
+//! caller's [`EventBuffer`] (structure of arrays) so memory stays bounded on
+//! any file size. Malformed input gives an [`IoError`] naming the file and
+//! the byte offset (or line), never a panic; sizes declared in a file are
+//! checked against what the file can hold before anything is allocated.
+//!
+//! ```
+//! use blurnav_core::{Event, EventBuffer};
+//! use blurnav_io::{Format, Metadata};
+//!
+//! let dir = tempfile::tempdir()?;
+//! let path = dir.path().join("events.raw");
+//! let events: EventBuffer = (0..1000)
+//!     .map(|i| Event { t_us: 10 * i, x: (i % 640) as u16, y: (i % 480) as u16, on: i % 3 == 0 })
+//!     .collect();
+//! let meta = Metadata::new(Format::Evt3).with_resolution(640, 480);
+//! blurnav_io::write_all(&path, Some(Format::Evt3), &meta, &events)?;
+//!
+//! let (read_meta, read) = blurnav_io::read_all(&path, None)?; // format from the header
+//! assert_eq!(read_meta.format, Format::Evt3);
+//! assert_eq!(read_meta.resolution(), Some((640, 480)));
+//! assert_eq!(read, events);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+mod aedat4;
+mod dat;
+mod error;
+mod evt;
+mod format;
+mod meta;
+mod npy;
+mod reader;
+mod text;
+mod writer;
+
+use std::path::Path;
+
+use blurnav_core::EventBuffer;
+
+pub use aedat4::Aedat4Compression;
+pub use error::IoError;
+pub use format::{ALL_FORMATS, Format};
+pub use meta::Metadata;
+pub use reader::{DEFAULT_BATCH_EVENTS, EventReader, Source};
+pub use writer::{EventWriter, Sink};
+
+use error::{FResult, Fault};
+
+/// Open a recording for streaming. With `format` `None` the format is
+/// detected from the content (extension as a hint).
+pub fn open(path: &Path, format: Option<Format>) -> Result<EventReader, IoError> {
+    let format = match format {
+        Some(f) => f,
+        None => Format::detect(path)?,
+    };
+    let file = std::fs::File::open(path)
+        .map_err(|source| IoError::Io { path: path.to_path_buf(), source })?;
+    EventReader::from_source(Box::new(file), Some(format), path)
+}
+
+/// Read a whole recording into memory.
+pub fn read_all(path: &Path, format: Option<Format>) -> Result<(Metadata, EventBuffer), IoError> {
+    let mut reader = open(path, format)?;
+    let mut events = EventBuffer::new();
+    reader.read_to_end(&mut events)?;
+    Ok((reader.metadata().clone(), events))
+}
+
+/// Create `path` and write its header. With `format` `None` the format
+/// comes from the extension (`.raw` means EVT 3.0).
+pub fn create_writer(
+    path: &Path,
+    format: Option<Format>,
+    meta: &Metadata,
+) -> Result<EventWriter, IoError> {
+    let format = match format {
+        Some(f) => f,
+        None => format_for_output(path)?,
+    };
+    if !format.is_writable() {
+        return Err(IoError::Unsupported {
+            path: path.to_path_buf(),
+            format,
+            reason: "this format is read-only here; writable: aedat4, evt2, evt3, text, csv, npy"
+                .into(),
+        });
+    }
+    EventWriter::to_sink(writer::file_sink(path)?, format, meta, path)
+}
+
+/// Create an AEDAT4 file with a chosen packet compression
+/// ([`create_writer`] uses LZ4, DV's default).
+pub fn create_aedat4_writer(
+    path: &Path,
+    meta: &Metadata,
+    compression: Aedat4Compression,
+) -> Result<EventWriter, IoError> {
+    let encoder = aedat4::Aedat4Encoder::new(writer::file_sink(path)?, meta, compression)
+        .map_err(|f| f.at(path))?;
+    Ok(EventWriter::from_encoder(Box::new(encoder), Format::Aedat4, path))
+}
+
+/// Write a whole recording.
+pub fn write_all(
+    path: &Path,
+    format: Option<Format>,
+    meta: &Metadata,
+    events: &EventBuffer,
+) -> Result<(), IoError> {
+    let mut w = create_writer(path, format, meta)?;
+    w.write_batch(events)?;
+    w.finish()
+}
+
+/// The output format an extension names (writers have no content to sniff).
+pub fn format_for_output(path: &Path) -> Result<Format, IoError> {
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    if ext == "raw" {
+        return Ok(Format::Evt3);
+    }
+    Format::detect_bytes(&[], Some(&ext)).ok_or_else(|| IoError::UnknownFormat {
+        path: path.to_path_buf(),
+        reason: format!("output extension {ext:?} names no format"),
+    })
+}
+
+/// The decoder of `format`, positioned after the header.
+pub(crate) fn decoder_for(
+    format: Format,
+    source: Box<dyn Source>,
+) -> FResult<(Metadata, Box<dyn reader::Decoder>)> {
+    match format {
+        Format::Text | Format::Csv => text::open(format, source),
+        Format::Npy => npy::open(source),
+        Format::Evt2 | Format::Evt21 | Format::Evt3 => evt::open(format, source),
+        Format::Dat => dat::open(source),
+        Format::Aedat4 => aedat4::open(source),
+        f => Err(Fault::Unsupported { format: f, reason: "reader not written yet".into() }),
+    }
+}
+
+/// The encoder of `format`, header written.
+pub(crate) fn encoder_for(
+    format: Format,
+    sink: Box<dyn Sink>,
+    meta: &Metadata,
+) -> FResult<Box<dyn writer::Encoder>> {
+    Ok(match format {
+        Format::Text | Format::Csv => Box::new(text::TextEncoder::new(format, sink, meta)?),
+        Format::Npy => Box::new(npy::NpyEncoder::new(sink)?),
+        Format::Evt2 => Box::new(evt::Evt2Encoder::new(sink, meta)?),
+        Format::Aedat4 => Box::new(aedat4::Aedat4Encoder::new(sink, meta, Aedat4Compression::Lz4)?),
+        Format::Evt3 => Box::new(evt::Evt3Encoder::new(sink, meta)?),
+        f => {
+            return Err(Fault::Unsupported {
+                format: f,
+                reason: "read-only format; writable: aedat4, evt2, evt3, text, csv, npy".into(),
+            });
+        }
+    })
+}

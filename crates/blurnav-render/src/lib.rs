@@ -1,1 +1,424 @@
-//! blurnav-render: Thin-lens renderer: luminance and depth with exact and fast depth of field.
+//! # blurnav-render
+//!
+//! A thin-lens renderer for the forest scenes of `blurnav-scene`: per frame,
+//! linear luminance and z-depth, with the depth of field of a real lens.
+//! The point is the *optics*: a trunk at the focus distance must be as sharp
+//! as a pinhole image, a far one blurred by exactly `c(Z)/p` pixels, because
+//! that contrast is the whole signal the defocus method navigates on.
+//!
+//! Three modes ([`DofMode`]): `pinhole` (no defocus), `exact` (distributed
+//! rays over the aperture disc, the reference) and `fast` (a sharp render,
+//! then an occlusion-aware circle-of-confusion gather; see the `dof`
+//! module). For a level camera the fast path casts one 2-D ray per image
+//! column against the vertical trunks and walls (every pixel of a column
+//! shares it) and only solves floor and ceiling per pixel; tilted poses use
+//! the general 3-D path. Sample patterns are fixed (the same every frame)
+//! and textures are prefiltered for the pixel footprint, so a static camera
+//! gives bit-identical frames and a slowly moving one changes smoothly:
+//! shimmer would become false events downstream.
+//!
+//! **Luminance scale**: linear, relative radiance: a white (albedo 1)
+//! Lambertian surface lit by the default sky and sun head-on reads 1.0;
+//! the default scene spans roughly 0.05–0.6.
+//!
+//! **Geometry**: images use the camera's pinhole projection with focal
+//! length f; the blur follows the thin-lens `c(Z)` of [`ThinLens`] exactly
+//! (the aperture is scaled by `Z_f/(Z_f − f)` to fold in the sensor's
+//! distance `v = f·Z_f/(Z_f − f)` behind the lens).
+//!
+//! ```
+//! use blurnav_core::{CameraPose, DVec3, ThinLens};
+//! use blurnav_render::{Frame, RenderConfig, Renderer};
+//! use blurnav_scene::{ForestParams, Scene, Trunk};
+//!
+//! let lens = ThinLens { width_px: 64, height_px: 48, ..ThinLens::default() };
+//! let mut scene = Scene::empty_room(&ForestParams::default(), 0);
+//! scene.trunks.push(Trunk::new([3.5, 5.0], 0.2));
+//! let mut renderer = Renderer::new(&lens, &RenderConfig::default())?;
+//! let mut frame = Frame::new(64, 48);
+//! let pose = CameraPose::level(DVec3::new(2.0, 5.0, 1.0), 0.0);
+//! renderer.render(&scene, &pose, &mut frame)?;
+//! // The trunk straight ahead is 1.3 m away (its surface), near focus.
+//! let z = *frame.depth_m.at(32, 24);
+//! assert!((z - 1.3).abs() < 0.01, "{z}");
+//! assert!(frame.depth_m.data.iter().all(|z| z.is_finite() && *z > 0.0));
+//! # Ok::<(), blurnav_render::RenderError>(())
+//! ```
+
+mod config;
+mod dof;
+mod error;
+mod texture;
+mod trace;
+
+pub use config::{DofMode, RenderConfig};
+pub use error::RenderError;
+
+use blurnav_core::{CameraPose, DVec3, Image, ThinLens};
+use blurnav_scene::Scene;
+use rayon::prelude::*;
+
+use crate::texture::{TextureCache, hash3, unit};
+use crate::trace::{SceneGeom, Surface, shade};
+
+/// One rendered frame.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Frame {
+    /// Linear luminance (relative radiance; see the crate docs for the scale).
+    pub luminance: Image<f32>,
+    /// Z-depth along the optical axis, metres, of the surface seen through
+    /// the pixel centre by a pinhole; finite everywhere in a closed room.
+    pub depth_m: Image<f32>,
+}
+
+impl Frame {
+    /// A zeroed frame of `width × height` pixels.
+    pub fn new(width: usize, height: usize) -> Self {
+        Self {
+            luminance: Image::new(width, height, 0.0),
+            depth_m: Image::new(width, height, 0.0),
+        }
+    }
+}
+
+/// The renderer: holds the lens, the configuration and every buffer it
+/// needs, so that rendering frame after frame allocates nothing.
+#[derive(Debug)]
+pub struct Renderer {
+    lens: ThinLens,
+    config: RenderConfig,
+    textures: TextureCache,
+    geom: SceneGeom,
+    sharp: Image<f32>,
+    radius: Image<f32>,
+    coc: Image<f32>,
+    columns: Vec<(f64, Surface)>,
+    dof: dof::DofScratch,
+}
+
+/// Camera basis and intrinsics for one frame.
+#[derive(Debug, Clone, Copy)]
+struct View {
+    o: DVec3,
+    right: DVec3,
+    down: DVec3,
+    forward: DVec3,
+    fp: f64,
+    cx: f64,
+    cy: f64,
+}
+
+impl View {
+    /// World direction (forward component 1) through image point `(u, v)`.
+    #[inline]
+    fn dir(&self, u: f64, v: f64) -> DVec3 {
+        self.forward + self.right * ((u - self.cx) / self.fp) + self.down * ((v - self.cy) / self.fp)
+    }
+}
+
+impl Renderer {
+    /// A renderer for `lens` (validated) and `config` (validated).
+    pub fn new(lens: &ThinLens, config: &RenderConfig) -> Result<Renderer, RenderError> {
+        lens.validate().map_err(|e| e.within("camera"))?;
+        config.validate().map_err(|e| e.within("render"))?;
+        Ok(Renderer {
+            lens: lens.clone(),
+            config: config.clone(),
+            textures: TextureCache::default(),
+            geom: SceneGeom::default(),
+            sharp: Image::default(),
+            radius: Image::default(),
+            coc: Image::default(),
+            columns: Vec::new(),
+            dof: dof::DofScratch::default(),
+        })
+    }
+
+    /// The lens in use.
+    pub fn lens(&self) -> &ThinLens {
+        &self.lens
+    }
+
+    /// The configuration in use.
+    pub fn config(&self) -> &RenderConfig {
+        &self.config
+    }
+
+    /// Replace the lens (e.g. another resolution); buffers adapt on the next frame.
+    pub fn set_lens(&mut self, lens: &ThinLens) -> Result<(), RenderError> {
+        lens.validate().map_err(|e| e.within("camera"))?;
+        self.lens = lens.clone();
+        Ok(())
+    }
+
+    /// Change the aperture without rebuilding anything.
+    pub fn set_f_number(&mut self, f_number: f64) -> Result<(), RenderError> {
+        self.set_lens(&ThinLens { f_number, ..self.lens.clone() })
+    }
+
+    /// Change the focus distance without rebuilding anything.
+    pub fn set_focus_distance_m(&mut self, focus_distance_m: f64) -> Result<(), RenderError> {
+        self.set_lens(&ThinLens { focus_distance_m, ..self.lens.clone() })
+    }
+
+    /// Change the depth-of-field mode.
+    pub fn set_dof_mode(&mut self, mode: DofMode) {
+        self.config.dof = mode;
+    }
+
+    /// Load and bake the scene's textures now (otherwise the first
+    /// [`render`](Self::render) does it); reports a missing texture file.
+    pub fn prepare(&mut self, scene: &Scene) -> Result<(), RenderError> {
+        scene.validate().map_err(|e| e.within("scene"))?;
+        self.textures.prepare(scene)
+    }
+
+    /// Circle-of-confusion diameter per pixel, in pixels, of the last
+    /// frame (from its depth map; not clipped to `max_coc_px`).
+    pub fn coc_map_px(&self) -> &Image<f32> {
+        &self.coc
+    }
+
+    /// Render `scene` from `pose` into `out` (resized to the lens's
+    /// resolution if needed). Deterministic: the same inputs give the same
+    /// bits whatever the thread count.
+    pub fn render(
+        &mut self,
+        scene: &Scene,
+        pose: &CameraPose,
+        out: &mut Frame,
+    ) -> Result<(), RenderError> {
+        self.prepare(scene)?;
+        check_pose(scene, pose)?;
+        self.geom.rebuild(scene, &self.textures.textures);
+        let (w, h) = (self.lens.width_px as usize, self.lens.height_px as usize);
+        if out.luminance.width != w || out.luminance.height != h || out.luminance.len() != w * h {
+            out.luminance.reset(w, h, 0.0);
+        }
+        if out.depth_m.width != w || out.depth_m.height != h || out.depth_m.len() != w * h {
+            out.depth_m.reset(w, h, 0.0);
+        }
+        let (right, down, forward) = pose.camera_axes();
+        let [cx, cy] = self.lens.principal_point();
+        let view = View {
+            o: pose.position_m,
+            right,
+            down,
+            forward,
+            fp: self.lens.focal_length_px(),
+            cx,
+            cy,
+        };
+        let level = pose.is_level();
+        match self.config.dof {
+            DofMode::Pinhole => {
+                self.primary(&view, level, &mut out.luminance, &mut out.depth_m);
+            }
+            DofMode::Fast => {
+                let mut sharp = std::mem::take(&mut self.sharp);
+                self.primary(&view, level, &mut sharp, &mut out.depth_m);
+                self.sharp = sharp;
+                let half_cap = 0.5 * self.config.max_coc_px;
+                let lens = &self.lens;
+                self.radius.reset(w, h, 0.0);
+                self.radius
+                    .data
+                    .par_iter_mut()
+                    .zip(out.depth_m.data.par_iter())
+                    .for_each(|(r, &z)| {
+                        *r = (0.5 * lens.coc_px(z as f64)).clamp(0.5, half_cap) as f32;
+                    });
+                dof::gather(
+                    &self.sharp,
+                    &out.depth_m,
+                    &self.radius,
+                    self.config.smooth_tile_tolerance_px as f32,
+                    &mut self.dof,
+                    &mut out.luminance,
+                );
+            }
+            DofMode::Exact => {
+                // Depth from the pinhole centre rays; luminance from the lens.
+                let mut sharp = std::mem::take(&mut self.sharp);
+                self.primary(&view, level, &mut sharp, &mut out.depth_m);
+                self.sharp = sharp;
+                self.exact(&view, &mut out.luminance);
+            }
+        }
+        let lens = &self.lens;
+        self.coc.reset(w, h, 0.0);
+        self.coc
+            .data
+            .par_iter_mut()
+            .zip(out.depth_m.data.par_iter())
+            .for_each(|(c, &z)| *c = lens.coc_px(z as f64) as f32);
+        Ok(())
+    }
+
+    /// Pinhole render with an `n × n` regular sub-pixel grid; depth from
+    /// the pixel-centre ray.
+    fn primary(&mut self, view: &View, level: bool, lum: &mut Image<f32>, depth: &mut Image<f32>) {
+        let (w, h) = (self.lens.width_px as usize, self.lens.height_px as usize);
+        lum.reset(w, h, 0.0);
+        depth.reset(w, h, 0.0);
+        let n = self.config.antialias_grid as usize;
+        let inv_n = 1.0 / n as f64;
+        let bias = self.config.texture_lod_bias;
+        let geom = &self.geom;
+        let textures = &self.textures.textures[..];
+        let ddu = view.right * (inv_n / view.fp);
+        let ddv = view.down * (inv_n / view.fp);
+        // Sub-pixel offsets, plus the centre (for depth) when n is even.
+        let offs: Vec<f64> = (0..n).map(|i| (i as f64 + 0.5) * inv_n).collect();
+        let centre_extra = n % 2 == 0;
+        if level {
+            // One 2-D cast per (sub-)column: trunks and walls are vertical.
+            let cols = n + usize::from(centre_extra);
+            self.columns.clear();
+            self.columns.resize(w * cols, (0.0, Surface::Floor));
+            self.columns.par_chunks_mut(cols).enumerate().for_each(|(x, c)| {
+                for (k, slot) in c.iter_mut().enumerate() {
+                    let off = offs.get(k).copied().unwrap_or(0.5);
+                    let d = view.dir(x as f64 + off, view.cy);
+                    *slot = geom.cast_vertical(view.o, d);
+                }
+            });
+        }
+        let columns = &self.columns;
+        let cols = n + usize::from(centre_extra);
+        lum.data
+            .par_chunks_mut(w)
+            .zip(depth.data.par_chunks_mut(w))
+            .enumerate()
+            .for_each(|(y, (lrow, drow))| {
+                for x in 0..w {
+                    let mut acc = 0.0f32;
+                    let mut centre_t = None;
+                    for (j, &oy) in offs.iter().enumerate() {
+                        for (i, &ox) in offs.iter().enumerate() {
+                            let d = view.dir(x as f64 + ox, y as f64 + oy);
+                            let (tv, sv) = if level {
+                                columns[x * cols + i]
+                            } else {
+                                geom.cast_vertical(view.o, d)
+                            };
+                            let (t, s) = geom.resolve(view.o, d, tv, sv);
+                            acc += shade(geom, textures, view.o, d, t, s, Some((ddu, ddv, bias)));
+                            if !centre_extra && 2 * i + 1 == n && 2 * j + 1 == n {
+                                centre_t = Some(t);
+                            }
+                        }
+                    }
+                    lrow[x] = acc / (n * n) as f32;
+                    let t = centre_t.unwrap_or_else(|| {
+                        let d = view.dir(x as f64 + 0.5, y as f64 + 0.5);
+                        let (tv, sv) = if level {
+                            columns[x * cols + n]
+                        } else {
+                            geom.cast_vertical(view.o, d)
+                        };
+                        geom.resolve(view.o, d, tv, sv).0
+                    });
+                    drow[x] = t as f32;
+                }
+            });
+    }
+
+    /// Distributed-ray thin-lens render: per pixel `S` rays, pixel position
+    /// and aperture point each stratified into `S` strata (N-rooks with
+    /// per-pixel hashed permutations), the same pattern every frame.
+    fn exact(&mut self, view: &View, lum: &mut Image<f32>) {
+        let (w, h) = (self.lens.width_px as usize, self.lens.height_px as usize);
+        lum.reset(w, h, 0.0);
+        let spp = self.config.exact_samples_per_pixel as usize;
+        let seed = self.config.seed;
+        let lens = &self.lens;
+        let zf = lens.focus_distance_m;
+        // Effective aperture radius in metres (see the crate docs).
+        let aperture_r = 0.5 * lens.aperture_diameter_m() * zf / (zf - lens.focal_length_m);
+        let bias = self.config.texture_lod_bias;
+        let geom = &self.geom;
+        let textures = &self.textures.textures[..];
+        // Each ray stands for 1/S of the pixel: prefilter textures to that.
+        let sub = 1.0 / (spp as f64).sqrt();
+        let ddu = view.right * (sub / view.fp);
+        let ddv = view.down * (sub / view.fp);
+        lum.data.par_chunks_mut(w).enumerate().for_each_init(
+            || vec![0u16; 3 * spp],
+            |perm, (y, row)| {
+                for (x, px) in row.iter_mut().enumerate() {
+                    let pix = (y * w + x) as u64;
+                    for k in 0..3 {
+                        let p = &mut perm[k * spp..(k + 1) * spp];
+                        for (i, v) in p.iter_mut().enumerate() {
+                            *v = i as u16;
+                        }
+                        for i in (1..spp).rev() {
+                            let j = (hash3(seed, pix, (k * 4096 + i) as u64) % (i as u64 + 1)) as usize;
+                            p.swap(i, j);
+                        }
+                    }
+                    let mut acc = 0.0f64;
+                    for s in 0..spp {
+                        let jit = |k: u64| unit(hash3(seed ^ 0xA5A5_5A5A, pix, (s as u64) << 3 | k));
+                        let u = x as f64 + (s as f64 + jit(0)) / spp as f64;
+                        let v = y as f64 + (perm[s] as f64 + jit(1)) / spp as f64;
+                        let a = (perm[spp + s] as f64 + jit(2)) / spp as f64;
+                        let b = (perm[2 * spp + s] as f64 + jit(3)) / spp as f64;
+                        let (lx, ly) = concentric_disc(a, b);
+                        let (lx, ly) = (lx * aperture_r, ly * aperture_r);
+                        // Ray from lens point L through the in-focus point
+                        // F = Z_f·dir(u, v); forward component 1.
+                        let dp = view.dir(u, v);
+                        let o = view.o + view.right * lx + view.down * ly;
+                        let d = dp - (view.right * lx + view.down * ly) / zf;
+                        let (tv, sv) = geom.cast_vertical(o, d);
+                        let (t, sf) = geom.resolve(o, d, tv, sv);
+                        acc += shade(geom, textures, o, d, t, sf, Some((ddu, ddv, bias))) as f64;
+                    }
+                    *px = (acc / spp as f64) as f32;
+                }
+            },
+        );
+    }
+}
+
+/// Shirley–Chiu concentric map of the unit square onto the unit disc
+/// (keeps strata compact, unlike the polar map).
+fn concentric_disc(a: f64, b: f64) -> (f64, f64) {
+    let (sx, sy) = (2.0 * a - 1.0, 2.0 * b - 1.0);
+    if sx == 0.0 && sy == 0.0 {
+        return (0.0, 0.0);
+    }
+    let q = std::f64::consts::FRAC_PI_4;
+    let (r, theta) = if sx.abs() > sy.abs() {
+        (sx, q * (sy / sx))
+    } else {
+        (sy, 2.0 * q - q * (sx / sy))
+    };
+    (r * theta.cos(), r * theta.sin())
+}
+
+/// Refuse poses that are not finite or whose lens centre is inside (or
+/// touching) an obstacle or outside the room.
+fn check_pose(scene: &Scene, pose: &CameraPose) -> Result<(), RenderError> {
+    let p = pose.position_m;
+    if !(p.is_finite() && pose.yaw_rad.is_finite() && pose.pitch_rad.is_finite() && pose.roll_rad.is_finite()) {
+        return Err(RenderError::NonFinitePose {
+            position_m: p,
+            yaw_rad: pose.yaw_rad,
+            pitch_rad: pose.pitch_rad,
+            roll_rad: pose.roll_rad,
+        });
+    }
+    let (clearance_m, obstacle) = scene.clearance_m(p);
+    // The lens has a finite aperture (mm): demand a millimetre of room.
+    if clearance_m <= 1e-3 {
+        return Err(RenderError::PoseInsideObstacle {
+            position_m: p,
+            obstacle,
+            clearance_m,
+        });
+    }
+    Ok(())
+}

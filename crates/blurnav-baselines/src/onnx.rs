@@ -1,0 +1,403 @@
+//! The `onnx-depth` method: a user-supplied monocular depth network run by
+//! tract (pure Rust), its output turned into the obstacle mask.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use blurnav_core::{ConfigError, Image, ThinLens, check_positive};
+use serde::{Deserialize, Serialize};
+use tract_onnx::prelude::{
+    DatumExt, Framework, InferenceModelExt, IntoRunnable, IntoTensor, Tensor, TypedRunnableModel,
+    tvec,
+};
+
+use crate::error::{check_finite_frame, check_image};
+use crate::resample::Resampler;
+use crate::{BaselineError, NearBand};
+
+/// Memory layout of the network's input tensor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TensorLayout {
+    /// `[1, channels, height, width]` (PyTorch exports, MiDaS). Default.
+    #[default]
+    Nchw,
+    /// `[1, height, width, channels]` (TensorFlow exports).
+    Nhwc,
+}
+
+/// What the network's output means.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum OutputKind {
+    /// Inverse depth / disparity, larger = nearer (MiDaS, DPT). Default.
+    /// Inverse depth in 1/m = `output_scale · raw + output_shift`.
+    #[default]
+    InverseDepth,
+    /// Depth, larger = farther (metric models). Depth in metres =
+    /// `output_scale · raw + output_shift`.
+    Depth,
+}
+
+/// How the inverse-depth map becomes a mask.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ThresholdMode {
+    /// Relative: the `top_fraction` of pixels with the largest inverse
+    /// depth are obstacles. Needs no calibration (MiDaS is only defined up
+    /// to scale and shift) but always marks that share, even when nothing
+    /// is near. Default.
+    #[default]
+    TopFraction,
+    /// Metric: obstacle where the calibrated inverse depth exceeds
+    /// `1 / near_limit` (the same band as `gt-depth`). Needs a metric model
+    /// or `output_scale`/`output_shift` calibrated for this camera.
+    NearBand,
+}
+
+/// Configuration of the `onnx-depth` method. Defaults fit MiDaS v2.1 small
+/// (`midas_v21_small_256.onnx`: 256×256 RGB NCHW input, ImageNet
+/// normalisation, relative inverse depth out).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OnnxDepthConfig {
+    /// Path of the `.onnx` file. Default empty: must be set (when no model
+    /// is given the benchmark reports the row as "not run: no model").
+    pub model_path: PathBuf,
+    /// Network input width, pixels. Default 256.
+    pub input_width_px: u32,
+    /// Network input height, pixels. Default 256.
+    pub input_height_px: u32,
+    /// Input channels: 3 (the grey luminance repeated as RGB) or 1.
+    /// Default 3.
+    pub input_channels: u32,
+    /// Input tensor layout. Default `nchw`.
+    pub layout: TensorLayout,
+    /// Multiplies the renderer's linear luminance before it is clipped to
+    /// [0, 1] (dimensionless). Default 1.0.
+    pub exposure: f32,
+    /// Apply the sRGB transfer curve to the clipped luminance (networks
+    /// are trained on display-encoded photos; the renderer's luminance is
+    /// linear). Default true.
+    pub srgb_encode: bool,
+    /// Per-channel mean subtracted after encoding (values in [0, 1]).
+    /// Default ImageNet's `[0.485, 0.456, 0.406]`; with one channel only
+    /// the first is used.
+    pub mean: [f32; 3],
+    /// Per-channel standard deviation divided by after the mean. Default
+    /// ImageNet's `[0.229, 0.224, 0.225]`.
+    pub std: [f32; 3],
+    /// What the output means. Default `inverse-depth`.
+    pub output_kind: OutputKind,
+    /// Scale applied to the raw output (see [`OutputKind`]; 1/m per unit
+    /// for inverse depth, m per unit for depth). Default 1.0.
+    pub output_scale: f32,
+    /// Shift added after the scale (same unit). Default 0.0.
+    pub output_shift: f32,
+    /// How the mask is thresholded. Default `top-fraction`.
+    pub threshold: ThresholdMode,
+    /// Share of pixels marked as obstacle in `top-fraction` mode, in
+    /// [0, 1]. Default 0.2.
+    pub top_fraction: f64,
+    /// The near band for `near-band` mode. Default f/1.6, `c_max` = 1 px.
+    pub near_band: NearBand,
+}
+
+impl Default for OnnxDepthConfig {
+    fn default() -> Self {
+        Self {
+            model_path: PathBuf::new(),
+            input_width_px: 256,
+            input_height_px: 256,
+            input_channels: 3,
+            layout: TensorLayout::Nchw,
+            exposure: 1.0,
+            srgb_encode: true,
+            mean: [0.485, 0.456, 0.406],
+            std: [0.229, 0.224, 0.225],
+            output_kind: OutputKind::InverseDepth,
+            output_scale: 1.0,
+            output_shift: 0.0,
+            threshold: ThresholdMode::TopFraction,
+            top_fraction: 0.2,
+            near_band: NearBand::default(),
+        }
+    }
+}
+
+impl OnnxDepthConfig {
+    /// Check every field (the file's existence is checked when loading).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.model_path.as_os_str().is_empty() {
+            return Err(ConfigError::new("model_path", "must name an .onnx file, got nothing"));
+        }
+        for (field, v) in [("input_width_px", self.input_width_px), ("input_height_px", self.input_height_px)] {
+            if v == 0 {
+                return Err(ConfigError::new(field, "must be at least 1, got 0"));
+            }
+        }
+        if !matches!(self.input_channels, 1 | 3) {
+            return Err(ConfigError::new(
+                "input_channels",
+                format!("must be 1 or 3, got {}", self.input_channels),
+            ));
+        }
+        check_positive("exposure", f64::from(self.exposure))?;
+        for (c, (&m, &s)) in self.mean.iter().zip(&self.std).enumerate() {
+            if !m.is_finite() {
+                return Err(ConfigError::new(format!("mean[{c}]"), format!("must be finite, got {m}")));
+            }
+            check_positive(&format!("std[{c}]"), f64::from(s))?;
+        }
+        check_positive("output_scale", f64::from(self.output_scale))?;
+        if !self.output_shift.is_finite() {
+            return Err(ConfigError::new(
+                "output_shift",
+                format!("must be finite, got {}", self.output_shift),
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.top_fraction) {
+            return Err(ConfigError::new(
+                "top_fraction",
+                format!("must lie in [0, 1], got {}", self.top_fraction),
+            ));
+        }
+        self.near_band.validate().map_err(|e| e.within("near_band"))
+    }
+}
+
+/// Obstacle mask from a learned monocular depth network.
+///
+/// Per step: resample the camera's luminance to the network's input size
+/// (antialiased), clip, sRGB-encode, normalise, pack in the configured
+/// layout; run the network; read its output (any shape `[1, …, 1, H, W]`)
+/// as inverse depth; resample that to the camera resolution; threshold.
+/// Non-finite outputs (and non-positive depths) count as obstacles. Our
+/// buffers are reused; tract allocates its own tensors inside each run.
+#[derive(Debug, Clone)]
+pub struct OnnxDepth {
+    config: OnnxDepthConfig,
+    model: Arc<TypedRunnableModel>,
+    width: usize,
+    height: usize,
+    inv_near_limit: f32,
+    to_input: Resampler,
+    to_camera: Option<Resampler>,
+    small: Image<f32>,
+    input: Vec<f32>,
+    output: Vec<f32>,
+    inverse_depth: Image<f32>,
+    scratch: Vec<f32>,
+    threshold_per_m: f32,
+}
+
+impl OnnxDepth {
+    /// Load and optimise the model for the camera `lens`'s resolution.
+    pub fn new(config: &OnnxDepthConfig, lens: &ThinLens) -> Result<Self, BaselineError> {
+        config.validate()?;
+        lens.validate().map_err(|e| e.within("camera"))?;
+        let (iw, ih, ic) = (
+            config.input_width_px as usize,
+            config.input_height_px as usize,
+            config.input_channels as usize,
+        );
+        let shape = match config.layout {
+            TensorLayout::Nchw => [1, ic, ih, iw],
+            TensorLayout::Nhwc => [1, ih, iw, ic],
+        };
+        let model_error = |e: tract_onnx::prelude::TractError| BaselineError::Model {
+            path: config.model_path.clone(),
+            reason: format!("{e:#}"),
+        };
+        let model = tract_onnx::onnx()
+            .model_for_path(&config.model_path)
+            .map_err(model_error)?
+            .with_input_fact(0, f32::fact(shape).into())
+            .map_err(model_error)?
+            .into_optimized()
+            .map_err(model_error)?
+            .into_runnable()
+            .map_err(model_error)?;
+        let (width, height) = (lens.width_px as usize, lens.height_px as usize);
+        Ok(Self {
+            config: config.clone(),
+            model,
+            width,
+            height,
+            inv_near_limit: (1.0 / config.near_band.near_limit_m(lens)) as f32,
+            to_input: Resampler::new(width, height, iw, ih),
+            to_camera: None,
+            small: Image::new(iw, ih, 0.0),
+            input: vec![0.0; iw * ih * ic],
+            output: Vec::new(),
+            inverse_depth: Image::new(width, height, 0.0),
+            scratch: Vec::with_capacity(width * height),
+            threshold_per_m: f32::INFINITY,
+        })
+    }
+
+    /// The last step's inverse depth at the camera resolution, in the
+    /// output's calibrated unit (1/m when `output_scale` is calibrated,
+    /// relative otherwise); NaN where the network gave no usable value.
+    pub fn inverse_depth(&self) -> &Image<f32> {
+        &self.inverse_depth
+    }
+
+    /// The inverse-depth threshold the last step used (obstacle where
+    /// strictly above it, or at it in `top-fraction` mode).
+    pub fn threshold(&self) -> f32 {
+        self.threshold_per_m
+    }
+
+    /// One step on the camera's linear `luminance`; writes the mask (1 =
+    /// obstacle) and returns the number of obstacle pixels.
+    pub fn compute(&mut self, luminance: &Image<f32>, mask: &mut Image<u8>) -> Result<usize, BaselineError> {
+        check_image("luminance", luminance, self.width, self.height)?;
+        check_finite_frame("luminance", &luminance.data)?;
+        self.to_input.run(&luminance.data, &mut self.small);
+        self.pack_input();
+        self.run_model()?;
+        self.to_inverse_depth();
+        Ok(self.threshold_into(mask))
+    }
+
+    fn pack_input(&mut self) {
+        let c = &self.config;
+        let channels = c.input_channels as usize;
+        let plane = self.small.len();
+        for (p, &l) in self.small.data.iter().enumerate() {
+            let mut v = (l * c.exposure).clamp(0.0, 1.0);
+            if c.srgb_encode {
+                v = srgb_encode(v);
+            }
+            for ch in 0..channels {
+                let value = (v - c.mean[ch]) / c.std[ch];
+                let at = match c.layout {
+                    TensorLayout::Nchw => ch * plane + p,
+                    TensorLayout::Nhwc => p * channels + ch,
+                };
+                self.input[at] = value;
+            }
+        }
+    }
+
+    fn run_model(&mut self) -> Result<(), BaselineError> {
+        let c = &self.config;
+        let model_error = |reason: String| BaselineError::Model { path: c.model_path.clone(), reason };
+        let (iw, ih, ic) = (c.input_width_px as usize, c.input_height_px as usize, c.input_channels as usize);
+        let shape = match c.layout {
+            TensorLayout::Nchw => [1, ic, ih, iw],
+            TensorLayout::Nhwc => [1, ih, iw, ic],
+        };
+        let tensor = Tensor::from_shape(&shape, &self.input).map_err(|e| model_error(format!("{e:#}")))?;
+        let outputs = self
+            .model
+            .run(tvec!(tensor.into_tensor().into()))
+            .map_err(|e| model_error(format!("{e:#}")))?;
+        let Some(out) = outputs.first() else {
+            return Err(model_error("the model has no output".into()));
+        };
+        let view = out
+            .to_plain_array_view::<f32>()
+            .map_err(|e| model_error(format!("output is not f32: {e:#}")))?;
+        let dims = view.shape();
+        let n = dims.len();
+        if n < 2 || dims[..n - 2].iter().any(|&d| d != 1) || dims[n - 1] == 0 || dims[n - 2] == 0 {
+            return Err(model_error(format!(
+                "output shape {dims:?} is not [1, …, 1, height, width]"
+            )));
+        }
+        let (oh, ow) = (dims[n - 2], dims[n - 1]);
+        self.output.clear();
+        self.output.extend(view.iter().copied());
+        if self
+            .to_camera
+            .as_ref()
+            .is_none_or(|r| r.source_size() != (ow, oh))
+        {
+            self.to_camera = Some(Resampler::new(ow, oh, self.width, self.height));
+        }
+        Ok(())
+    }
+
+    fn to_inverse_depth(&mut self) {
+        let c = &self.config;
+        for v in &mut self.output {
+            let calibrated = c.output_scale * *v + c.output_shift;
+            *v = match c.output_kind {
+                OutputKind::InverseDepth => calibrated,
+                OutputKind::Depth if calibrated > 0.0 => 1.0 / calibrated,
+                OutputKind::Depth => f32::NAN,
+            };
+        }
+        if let Some(r) = self.to_camera.as_mut() {
+            r.run(&self.output, &mut self.inverse_depth);
+        }
+    }
+
+    fn threshold_into(&mut self, mask: &mut Image<u8>) -> usize {
+        let n = self.inverse_depth.len();
+        self.threshold_per_m = match self.config.threshold {
+            ThresholdMode::NearBand => self.inv_near_limit,
+            ThresholdMode::TopFraction => {
+                let k = (self.config.top_fraction * n as f64).round() as usize;
+                if k == 0 {
+                    f32::INFINITY
+                } else {
+                    // NaN ranks as nearest (it is marked an obstacle anyway).
+                    self.scratch.clear();
+                    self.scratch.extend(
+                        self.inverse_depth.data.iter().map(|v| if v.is_nan() { f32::INFINITY } else { *v }),
+                    );
+                    let (_, kth, _) = self.scratch.select_nth_unstable_by(n - k, f32::total_cmp);
+                    *kth
+                }
+            }
+        };
+        let (thr, inclusive) = (self.threshold_per_m, self.config.threshold == ThresholdMode::TopFraction);
+        mask.reset(self.width, self.height, 0);
+        let mut count = 0;
+        for (m, &v) in mask.data.iter_mut().zip(&self.inverse_depth.data) {
+            let near = v.is_nan() || v > thr || (inclusive && v == thr);
+            *m = u8::from(near);
+            count += usize::from(near);
+        }
+        count
+    }
+}
+
+/// The sRGB transfer curve (IEC 61966-2-1) for a linear value in [0, 1].
+fn srgb_encode(linear: f32) -> f32 {
+    if linear <= 0.003_130_8 {
+        12.92 * linear
+    } else {
+        1.055 * linear.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn srgb_curve_matches_the_standard() {
+        assert_eq!(srgb_encode(0.0), 0.0);
+        assert!((srgb_encode(1.0) - 1.0).abs() < 1e-6);
+        assert!((srgb_encode(0.5) - 0.735_357).abs() < 1e-5);
+        // Continuous at the knee.
+        let (a, b) = (srgb_encode(0.003_130_7), srgb_encode(0.003_130_9));
+        assert!((a - b).abs() < 1e-5, "{a} {b}");
+    }
+
+    #[test]
+    fn validation_names_the_field() {
+        let ok = OnnxDepthConfig { model_path: "m.onnx".into(), ..OnnxDepthConfig::default() };
+        assert!(ok.validate().is_ok());
+        let bad = OnnxDepthConfig { top_fraction: 1.5, ..ok.clone() };
+        assert_eq!(bad.validate().unwrap_err().field, "top_fraction");
+        let bad = OnnxDepthConfig { std: [0.2, 0.0, 0.2], ..ok.clone() };
+        assert_eq!(bad.validate().unwrap_err().field, "std[1]");
+        let bad = OnnxDepthConfig { input_width_px: 0, ..ok };
+        assert_eq!(bad.validate().unwrap_err().field, "input_width_px");
+    }
+}

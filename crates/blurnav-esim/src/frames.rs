@@ -1,0 +1,1 @@
+//! External frames: a directory of PNG files plus timestamps.

@@ -1,0 +1,247 @@
+//! Noise statistics, thread-count independence, and window mode against
+//! continuous emulation.
+
+use blurnav_core::{EventBuffer, EventLabel, Image};
+use blurnav_esim::synthetic::translating_texture;
+use blurnav_esim::{EsimConfig, EventSimulator};
+
+#[test]
+fn noise_rates_and_labels_on_static_input() {
+    let (w, h) = (64, 64);
+    let n_px = (w * h) as f64;
+    let mut cfg = EsimConfig::default();
+    cfg.noise.shot_rate_hz = 2.0;
+    cfg.noise.leak_rate_hz = 0.5;
+    cfg.noise.rate_spread_log = 0.5;
+    cfg.noise.hot_pixel_fraction = 0.01;
+    cfg.noise.hot_pixel_rate_hz = 100.0;
+    let mut sim = EventSimulator::new(w, h, &cfg, 17).unwrap();
+    let mut frame = Image::default();
+    translating_texture(w, h, 0.0, 0.0, 1, &mut frame);
+    sim.reset(&frame, 0).unwrap();
+    let mut out = EventBuffer::new();
+    let seconds = 10.0;
+    let step_us = 5_000;
+    let steps = (seconds * 1e6) as i64 / step_us;
+    for k in 1..=steps {
+        sim.advance(&frame, k * step_us, &mut out).unwrap();
+    }
+    assert_eq!(out.labels.len(), out.len());
+    assert!(out.is_time_sorted());
+    let (mut shot_on, mut shot, mut leak, mut leak_on, mut hot) = (0u64, 0u64, 0u64, 0u64, 0u64);
+    let mut hot_pixels = std::collections::BTreeSet::new();
+    for i in 0..out.len() {
+        let e = out.get(i);
+        match out.label(i) {
+            EventLabel::Signal => panic!("signal event {e:?} from a static scene"),
+            EventLabel::Shot => {
+                shot += 1;
+                shot_on += e.on as u64;
+            }
+            EventLabel::Leak => {
+                leak += 1;
+                leak_on += e.on as u64;
+            }
+            EventLabel::Hot => {
+                hot += 1;
+                hot_pixels.insert((e.x, e.y));
+            }
+        }
+    }
+    let shot_rate = shot as f64 / n_px / seconds;
+    let leak_rate = leak as f64 / n_px / seconds;
+    assert!((shot_rate / 2.0 - 1.0).abs() < 0.1, "shot rate {shot_rate} Hz");
+    assert!((leak_rate / 0.5 - 1.0).abs() < 0.1, "leak rate {leak_rate} Hz");
+    assert_eq!(leak_on, leak, "leak events are ON");
+    let on_fraction = shot_on as f64 / shot as f64;
+    assert!((on_fraction - 0.5).abs() < 0.02, "shot ON fraction {on_fraction}");
+    // Hot pixels: ~41 expected (binomial); each at the configured rate.
+    let n_hot = hot_pixels.len() as f64;
+    assert!((n_hot - 0.01 * n_px).abs() < 4.0 * (0.01 * n_px).sqrt(), "{n_hot} hot pixels");
+    let hot_rate = hot as f64 / n_hot / seconds;
+    assert!((hot_rate / 100.0 - 1.0).abs() < 0.1, "hot rate {hot_rate} Hz");
+    let c = sim.counts();
+    assert_eq!((c.signal, c.shot, c.leak, c.hot), (0, shot, leak, hot));
+}
+
+fn run_texture(cfg: &EsimConfig, seed: u64, frames: i64) -> (EventBuffer, u64) {
+    let (w, h) = (80, 70);
+    let mut sim = EventSimulator::new(w, h, cfg, seed).unwrap();
+    let mut frame = Image::default();
+    translating_texture(w, h, 0.0, 0.0, 4, &mut frame);
+    sim.reset(&frame, 1_000_000).unwrap();
+    let mut out = EventBuffer::new();
+    for k in 1..=frames {
+        translating_texture(w, h, 0.9 * k as f64, -0.3 * k as f64, 4, &mut frame);
+        sim.advance(&frame, 1_000_000 + k * 1000, &mut out).unwrap();
+    }
+    for k in 0..3u64 {
+        let t0 = 2_000_000 + k as i64 * 1000;
+        sim.reset_random_phase(&frame, t0, k).unwrap();
+        translating_texture(w, h, 0.5 * k as f64, 0.0, 4, &mut frame);
+        sim.advance(&frame, t0 + 1000, &mut out).unwrap();
+    }
+    (out, sim.events_fired_total())
+}
+
+#[test]
+fn same_seed_same_events_on_one_and_two_threads() {
+    let mut noisy = EsimConfig {
+        refractory_period_us: 150,
+        ..EsimConfig::default()
+    };
+    noisy.noise.shot_rate_hz = 20.0;
+    noisy.noise.leak_rate_hz = 5.0;
+    noisy.noise.rate_spread_log = 0.3;
+    noisy.noise.hot_pixel_fraction = 0.01;
+    for cfg in [EsimConfig::default(), noisy] {
+        let runs: Vec<(EventBuffer, u64)> = [1usize, 2]
+            .iter()
+            .map(|&n| {
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(n)
+                    .build()
+                    .unwrap()
+                    .install(|| run_texture(&cfg, 5, 30))
+            })
+            .collect();
+        assert!(runs[0].0.len() > 5_000, "{}", runs[0].0.len());
+        assert_eq!(runs[0].0.len() as u64, runs[0].1);
+        assert!(runs[0].0 == runs[1].0, "1 and 2 threads differ");
+        let other_seed = run_texture(&cfg, 6, 30).0;
+        assert!(other_seed != runs[0].0, "the seed has no effect");
+    }
+}
+
+fn pearson(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len() as f64;
+    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for (x, y) in a.iter().zip(b) {
+        sab += (x - ma) * (y - mb);
+        saa += (x - ma) * (x - ma);
+        sbb += (y - mb) * (y - mb);
+    }
+    sab / (saa * sbb).sqrt()
+}
+
+/// Event frame (|p| counts) of `events`, summed over `tile × tile` blocks.
+fn event_frame(events: &EventBuffer, range: (usize, usize), w: usize, h: usize, tile: usize) -> Vec<f64> {
+    let (tw, th) = (w / tile, h / tile);
+    let mut f = vec![0.0; tw * th];
+    for i in range.0..range.1 {
+        let e = events.get(i);
+        let (tx, ty) = (e.x as usize / tile, e.y as usize / tile);
+        if tx < tw && ty < th {
+            f[ty * tw + tx] += 1.0;
+        }
+    }
+    f
+}
+
+struct Agreement {
+    mean_continuous: f64,
+    mean_window: f64,
+    /// Mean over windows of Pearson r of the 8×8-tile event frames.
+    r_tiles: f64,
+    /// Pearson r of the per-pixel event frames accumulated over all windows.
+    r_accumulated: f64,
+}
+
+/// Window mode against continuous emulation on a translating texture at a
+/// drone-like image speed (0.37 px/ms), 1 ms windows. Each window starts
+/// with `reset_random_phase` at `t0 − burn_in_ms`, advances through
+/// `burn_in_steps` frames up to `t0` (events discarded), then emulates the
+/// window. The same sensor (seed) as the continuous run.
+fn window_vs_continuous(burn_in_ms: i64, burn_in_steps: i64) -> Agreement {
+    let (w, h) = (128, 96);
+    let cfg = EsimConfig::default();
+    let frame_at = |t_ms: i64| {
+        let mut f = Image::default();
+        translating_texture(w, h, 0.35 * t_ms as f64, 0.12 * t_ms as f64, 21, &mut f);
+        f
+    };
+    let (warmup, windows) = (100i64, 150i64);
+    let frames: Vec<Image<f32>> = (0..=warmup + windows).map(frame_at).collect();
+    let mut cont = EventSimulator::new(w, h, &cfg, 1).unwrap();
+    let mut cont_events = EventBuffer::new();
+    cont.reset(&frames[0], 0).unwrap();
+    for k in 1..=warmup {
+        cont.advance(&frames[k as usize], k * 1000, &mut cont_events).unwrap();
+    }
+    let mut win = EventSimulator::new(w, h, &cfg, 1).unwrap();
+    let mut win_events = EventBuffer::new();
+    let (mut n_cont, mut n_win, mut r_tiles) = (0usize, 0usize, 0.0);
+    let (mut acc_c, mut acc_w) = (vec![0.0; w * h], vec![0.0; w * h]);
+    for k in warmup..warmup + windows {
+        let (t0, t1) = (k * 1000, (k + 1) * 1000);
+        cont_events.clear();
+        cont.advance(&frames[(k + 1) as usize], t1, &mut cont_events).unwrap();
+        win.reset_random_phase(&frames[(k - burn_in_ms) as usize], t0 - burn_in_ms * 1000, k as u64)
+            .unwrap();
+        for j in 1..=burn_in_steps {
+            let t_ms = k - burn_in_ms + burn_in_ms * j / burn_in_steps;
+            win.advance(&frames[t_ms as usize], t_ms * 1000, &mut win_events).unwrap();
+        }
+        win_events.clear();
+        win.advance(&frames[(k + 1) as usize], t1, &mut win_events).unwrap();
+        n_cont += cont_events.len();
+        n_win += win_events.len();
+        let all = |b: &EventBuffer| (0, b.len());
+        r_tiles += pearson(
+            &event_frame(&cont_events, all(&cont_events), w, h, 8),
+            &event_frame(&win_events, all(&win_events), w, h, 8),
+        );
+        for e in cont_events.iter() {
+            acc_c[e.y as usize * w + e.x as usize] += 1.0;
+        }
+        for e in win_events.iter() {
+            acc_w[e.y as usize * w + e.x as usize] += 1.0;
+        }
+    }
+    let a = Agreement {
+        mean_continuous: n_cont as f64 / windows as f64,
+        mean_window: n_win as f64 / windows as f64,
+        r_tiles: r_tiles / windows as f64,
+        r_accumulated: pearson(&acc_c, &acc_w),
+    };
+    println!(
+        "burn-in {burn_in_ms} ms in {burn_in_steps} steps: mean per window continuous {:.1}, \
+         window {:.1} ({:+.1} %); r(8×8 tiles) {:.3}; r(accumulated px) {:.3}",
+        a.mean_continuous,
+        a.mean_window,
+        100.0 * (a.mean_window / a.mean_continuous - 1.0),
+        a.r_tiles,
+        a.r_accumulated
+    );
+    assert!(a.mean_continuous > 300.0, "too few events to compare");
+    a
+}
+
+/// With a burn-in the window mode agrees with continuous emulation.
+#[test]
+fn window_mode_with_burn_in_agrees_with_continuous_emulation() {
+    for (ms, steps) in [(8, 8), (8, 1)] {
+        let a = window_vs_continuous(ms, steps);
+        assert!(
+            (a.mean_window / a.mean_continuous - 1.0).abs() < 0.1,
+            "burn-in {ms}/{steps}: window {} vs continuous {}",
+            a.mean_window,
+            a.mean_continuous
+        );
+        assert!(a.r_tiles >= 0.8 && a.r_accumulated >= 0.8, "burn-in {ms}/{steps}");
+    }
+}
+
+/// Without a burn-in the phase is drawn in the direction of the coming
+/// interval: right for pixels in monotone motion, one event too many per
+/// signal reversal (the crossing that hysteresis skips). The bias is
+/// bounded and positive; the maps still correlate.
+#[test]
+fn window_mode_without_burn_in_overcounts_by_the_reversals_only() {
+    let a = window_vs_continuous(0, 0);
+    let bias = a.mean_window / a.mean_continuous - 1.0;
+    // A phase uniform over the whole (−C_off, C_on) would give −50 %.
+    assert!(bias > 0.0 && bias < 0.3, "bias {bias}");
+    assert!(a.r_tiles >= 0.8 && a.r_accumulated >= 0.8);
+}

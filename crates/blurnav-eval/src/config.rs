@@ -1,0 +1,275 @@
+//! The one configuration file: every section of blurnav in one struct.
+
+use std::path::Path;
+
+use blurnav_core::{ConfigError, ThinLens, check_finite, check_positive};
+use blurnav_esim::EsimConfig;
+use blurnav_focus::PerceptionConfig;
+use blurnav_nav::FlightConfig;
+use blurnav_render::RenderConfig;
+use blurnav_scene::ForestParams;
+use serde::{Deserialize, Serialize};
+
+use crate::EvalError;
+
+/// The `[trial]` section: one closed-loop flight.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrialConfig {
+    /// Master seed: the forest, the emulator's thresholds and random
+    /// phases all derive from it. Default 1.
+    pub seed: u64,
+    /// Start position, world x and y in metres (flown at
+    /// `flight.altitude_m`). Default [1.5, 5.0]: 1.5 m in from the room's
+    /// near wall, mid-width of the default 24 × 10 m room.
+    pub start_xy_m: [f64; 2],
+    /// Goal position, world x and y in metres. Default [22.5, 5.0].
+    pub goal_xy_m: [f64; 2],
+    /// Initial heading, radians; `None` (the default) faces the goal.
+    pub start_yaw_rad: Option<f64>,
+    /// The goal is reached when the robot centre is within this horizontal
+    /// distance of it, metres. Default 0.5.
+    pub goal_radius_m: f64,
+    /// Trunk-free disc kept around the start and the goal when the forest
+    /// is generated, metres (added to `scene.keep_out`). Default 1.0.
+    pub keep_out_radius_m: f64,
+    /// Give up (a failure, not a collision) after this much simulated
+    /// time, seconds. Default 40.
+    pub time_limit_s: f64,
+    /// Perception and command rate, Hz: one 1 ms event window is looked at
+    /// every 1/rate seconds and its command is held until the next.
+    /// Default 25.
+    pub control_rate_hz: f64,
+    /// Frames rendered per event window (its start, its end and evenly
+    /// spaced ones between), ≥ 2; the emulator interpolates between
+    /// them. Default 3.
+    pub sensor_subsamples: u32,
+}
+
+impl Default for TrialConfig {
+    fn default() -> Self {
+        Self {
+            seed: 1,
+            start_xy_m: [1.5, 5.0],
+            goal_xy_m: [22.5, 5.0],
+            start_yaw_rad: None,
+            goal_radius_m: 0.5,
+            keep_out_radius_m: 1.0,
+            time_limit_s: 40.0,
+            control_rate_hz: 25.0,
+            sensor_subsamples: 3,
+        }
+    }
+}
+
+impl TrialConfig {
+    /// Check every field; names are relative, wrap with `within("trial")`.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        for (i, v) in self.start_xy_m.iter().enumerate() {
+            check_finite(&format!("start_xy_m[{i}]"), *v)?;
+        }
+        for (i, v) in self.goal_xy_m.iter().enumerate() {
+            check_finite(&format!("goal_xy_m[{i}]"), *v)?;
+        }
+        if let Some(y) = self.start_yaw_rad {
+            check_finite("start_yaw_rad", y)?;
+        }
+        check_positive("goal_radius_m", self.goal_radius_m)?;
+        if !(self.keep_out_radius_m.is_finite() && self.keep_out_radius_m >= 0.0) {
+            return Err(ConfigError::new(
+                "keep_out_radius_m",
+                format!("must be a finite number ≥ 0, got {}", self.keep_out_radius_m),
+            ));
+        }
+        check_positive("time_limit_s", self.time_limit_s)?;
+        check_positive("control_rate_hz", self.control_rate_hz)?;
+        if self.control_rate_hz > 1000.0 {
+            return Err(ConfigError::new(
+                "control_rate_hz",
+                format!(
+                    "must be at most 1000 Hz (one window per millisecond), got {}",
+                    self.control_rate_hz
+                ),
+            ));
+        }
+        if self.sensor_subsamples < 2 {
+            return Err(ConfigError::new(
+                "sensor_subsamples",
+                format!(
+                    "must be at least 2 (the window's start and end), got {}",
+                    self.sensor_subsamples
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Control period in whole microseconds.
+    pub fn control_period_us(&self) -> i64 {
+        (1e6 / self.control_rate_hz).round() as i64
+    }
+}
+
+/// Everything blurnav reads from a configuration file, one section per
+/// stage. Missing sections and fields take their defaults; unknown ones
+/// are an error.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BlurnavConfig {
+    /// `[camera]`: thin-lens optics and resolution.
+    pub camera: ThinLens,
+    /// `[scene]`: the forest generator.
+    pub scene: ForestParams,
+    /// `[render]`: the renderer.
+    pub render: RenderConfig,
+    /// `[esim]`: the event-camera emulator.
+    pub esim: EsimConfig,
+    /// `[perception]`: event frame → sharpness → free space → command.
+    pub perception: PerceptionConfig,
+    /// `[flight]`: the quadrotor and its controller.
+    pub flight: FlightConfig,
+    /// `[trial]`: start, goal, limits, rates.
+    pub trial: TrialConfig,
+}
+
+impl BlurnavConfig {
+    /// Validate every section; the error's field is the full dotted path
+    /// (`camera.f_number`).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.camera.validate().map_err(|e| e.within("camera"))?;
+        self.scene.validate().map_err(|e| e.within("scene"))?;
+        self.render.validate().map_err(|e| e.within("render"))?;
+        self.esim.validate().map_err(|e| e.within("esim"))?;
+        self.perception
+            .validate()
+            .map_err(|e| e.within("perception"))?;
+        self.flight.validate().map_err(|e| e.within("flight"))?;
+        self.trial.validate().map_err(|e| e.within("trial"))?;
+        Ok(())
+    }
+
+    /// Parse and validate TOML text. `origin` names the source in errors
+    /// (a file path, or e.g. `<string>`).
+    pub fn from_toml_str_named(text: &str, origin: &str) -> Result<Self, EvalError> {
+        let config: Self = toml::from_str(text).map_err(|e| EvalError::ConfigParse {
+            path: origin.to_owned(),
+            message: e.to_string(),
+        })?;
+        config.validate().map_err(|e| EvalError::ConfigInvalid {
+            path: origin.to_owned(),
+            source: e,
+        })?;
+        Ok(config)
+    }
+
+    /// Parse and validate TOML text.
+    pub fn from_toml_str(text: &str) -> Result<Self, EvalError> {
+        Self::from_toml_str_named(text, "<string>")
+    }
+
+    /// Read, parse and validate a TOML file; errors name the file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, EvalError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| EvalError::Io {
+            path: path.display().to_string(),
+            source: e,
+        })?;
+        Self::from_toml_str_named(&text, &path.display().to_string())
+    }
+
+    /// The configuration as TOML, with a header saying where the units and
+    /// documentation of every field live.
+    pub fn to_toml_string(&self) -> Result<String, EvalError> {
+        let body = toml::to_string(self).map_err(|e| EvalError::ConfigSerialize(e.to_string()))?;
+        Ok(format!("{TOML_HEADER}{body}"))
+    }
+}
+
+const TOML_HEADER: &str = "\
+# blurnav configuration. Every field is optional: a missing one takes the
+# default shown here; an unknown one is an error. Units are in the names
+# (_m metres, _px pixels, _s / _us seconds / microseconds, _rad radians,
+# _mps metres per second, _hz hertz). Each field is documented on its Rust
+# struct: [camera] blurnav_core::ThinLens, [scene] blurnav_scene::ForestParams,
+# [render] blurnav_render::RenderConfig, [esim] blurnav_esim::EsimConfig,
+# [perception] blurnav_focus::PerceptionConfig, [flight]
+# blurnav_nav::FlightConfig, [trial] blurnav_eval::TrialConfig.
+# Print this file with `blurnav config --print-defaults`; check one with
+# `blurnav config --check FILE`.
+
+";
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn field_of(text: &str) -> String {
+        match BlurnavConfig::from_toml_str(text) {
+            Err(EvalError::ConfigInvalid { source, .. }) => source.field,
+            other => panic!("expected an invalid-config error for {text:?}, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn defaults_validate_and_round_trip_through_toml() {
+        let c = BlurnavConfig::default();
+        c.validate().unwrap();
+        let text = c.to_toml_string().unwrap();
+        assert!(text.starts_with("# blurnav configuration"));
+        for section in ["[camera]", "[scene]", "[render]", "[esim]", "[perception]", "[flight]", "[trial]"] {
+            assert!(text.contains(section), "{section} missing from\n{text}");
+        }
+        let back = BlurnavConfig::from_toml_str(&text).unwrap();
+        assert_eq!(back, c);
+    }
+
+    #[test]
+    fn bad_values_name_the_field() {
+        assert_eq!(field_of("[camera]\nf_number = 0.0"), "camera.f_number");
+        assert_eq!(field_of("[camera]\nf_number = -1.6"), "camera.f_number");
+        assert_eq!(field_of("[camera]\nfocus_distance_m = 0.03"), "camera.focus_distance_m");
+        assert_eq!(field_of("[camera]\nwidth_px = 0"), "camera.width_px");
+        assert_eq!(field_of("[camera]\nheight_px = 0"), "camera.height_px");
+        assert_eq!(field_of("[flight]\nmax_speed_mps = 0.0"), "flight.max_speed_mps");
+        assert_eq!(
+            field_of("[flight.velocity_pid]\nkp_per_s = -1.0"),
+            "flight.velocity_pid.kp_per_s"
+        );
+        assert_eq!(field_of("[trial]\nsensor_subsamples = 1"), "trial.sensor_subsamples");
+        assert_eq!(field_of("[trial]\ncontrol_rate_hz = 0.0"), "trial.control_rate_hz");
+        assert_eq!(field_of("[trial]\ngoal_xy_m = [1.0, nan]"), "trial.goal_xy_m[1]");
+    }
+
+    #[test]
+    fn unknown_fields_and_sections_are_rejected_by_name() {
+        for (text, name) in [
+            ("[camera]\nf_numbr = 2.0", "f_numbr"),
+            ("[cameraa]\nf_number = 2.0", "cameraa"),
+            ("[trial]\nseeed = 3", "seeed"),
+            ("[flight]\nmax_sped_mps = 1.0", "max_sped_mps"),
+        ] {
+            match BlurnavConfig::from_toml_str(text) {
+                Err(EvalError::ConfigParse { message, .. }) => {
+                    assert!(message.contains(name), "{message}")
+                }
+                other => panic!("{text:?}: {other:?}"),
+            }
+        }
+        // Type errors are parse errors too, not panics.
+        assert!(matches!(
+            BlurnavConfig::from_toml_str("[camera]\nwidth_px = -3"),
+            Err(EvalError::ConfigParse { .. })
+        ));
+    }
+
+    #[test]
+    fn load_names_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("bad.toml");
+        std::fs::write(&path, "[camera]\nf_number = 0\n").unwrap();
+        let err = BlurnavConfig::load(&path).unwrap_err().to_string();
+        assert!(err.contains("bad.toml") && err.contains("camera.f_number"), "{err}");
+        let err = BlurnavConfig::load(dir.path().join("missing.toml")).unwrap_err().to_string();
+        assert!(err.contains("missing.toml"), "{err}");
+    }
+}

@@ -1,0 +1,255 @@
+//! `blurnav demo`: one defocus trial on the configured forest, with
+//! pictures and a JSON summary.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use blurnav_viz::{
+    Colormap, MarkerStyle, Panel, RgbImage, apply_colormap, compose_row, draw_marker,
+    event_frame_to_rgb, save_png, tone_map_luminance,
+};
+use serde::Serialize;
+
+use crate::method::{Method, Snapshot};
+use crate::plot::trajectory_png;
+use crate::trial::{Outcome, StepRecord, StepView, TrialSpec, run_trial};
+use crate::{BlurnavConfig, EvalError};
+
+/// Triptychs written along the flight (at evenly spaced steps of the
+/// expected flight).
+pub const DEMO_FRAME_COUNT: usize = 6;
+
+/// Where the demo is, for a progress bar.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DemoProgress {
+    /// Generating the forest.
+    Setup,
+    /// One control step done.
+    Step {
+        /// Steps done so far.
+        step: usize,
+        /// Steps a straight flight at the forward speed would take (the
+        /// bar's length; the actual flight may take more or fewer).
+        expected_steps: usize,
+        /// Simulated time, seconds.
+        time_s: f64,
+        /// Horizontal distance left to the goal, metres.
+        distance_to_goal_m: f64,
+    },
+    /// Writing the trajectory plot and the summary.
+    Writing,
+}
+
+/// The reproducible figures of the demo flight.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DemoResult {
+    /// The method flown.
+    pub method: Method,
+    /// Reached the goal without a collision within the time limit.
+    pub success: bool,
+    /// How the flight ended (with the collision, if any).
+    pub outcome: Outcome,
+    /// Distance flown, metres.
+    pub path_length_m: f64,
+    /// Straight-line start–goal distance, metres.
+    pub straight_line_m: f64,
+    /// Simulated flight time, seconds.
+    pub time_s: f64,
+    /// Control steps.
+    pub steps: usize,
+    /// Mean events per 1 ms window.
+    pub events_per_step_mean: f64,
+    /// Median events per window.
+    pub events_per_step_median: f64,
+    /// Steps whose command was "blocked" (no free region wide enough).
+    pub blocked_steps: usize,
+    /// Final robot position, world metres.
+    pub final_position_m: [f64; 3],
+    /// Number of trunks in the forest.
+    pub trunk_count: usize,
+}
+
+/// Wall-clock figures: they vary run to run, so they sit in their own
+/// section of `summary.json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DemoTiming {
+    /// Median perception time per step (perception call only), µs.
+    pub perception_us_median: f64,
+    /// 99th percentile (nearest rank) of the perception time, µs.
+    pub perception_us_p99: f64,
+    /// Mean perception time, µs.
+    pub perception_us_mean: f64,
+    /// Perception time per step, µs, in step order.
+    pub perception_us_per_step: Vec<f64>,
+    /// Wall time of the whole demo (render, emulate, perceive, fly, write), s.
+    pub wall_s: f64,
+}
+
+/// Everything `summary.json` holds.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DemoSummary {
+    /// The blurnav version that wrote it.
+    pub blurnav_version: String,
+    /// The figures.
+    pub result: DemoResult,
+    /// Files written, relative to the output folder, sorted.
+    pub files: Vec<String>,
+    /// Every parameter used.
+    pub config: BlurnavConfig,
+    /// The flight, step by step.
+    pub steps: Vec<StepRecord>,
+    /// Wall-clock timing (not reproducible).
+    pub timing: DemoTiming,
+}
+
+/// Nearest-rank percentile `q` ∈ [0, 1] of sorted values (0 when empty).
+pub fn percentile_sorted(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return 0.0;
+    }
+    let rank = (q * sorted.len() as f64).ceil() as usize;
+    sorted
+        .get(rank.clamp(1, sorted.len()) - 1)
+        .copied()
+        .unwrap_or(0.0)
+}
+
+/// Fly the demo trial described by `config` with the defocus method and
+/// write `summary.json`, `trajectory.png` and `frames/step_NNNN.png` into
+/// `out_dir` (created if missing).
+pub fn run_demo(
+    config: &BlurnavConfig,
+    out_dir: &Path,
+    progress: &mut dyn FnMut(DemoProgress),
+) -> Result<DemoSummary, EvalError> {
+    let wall = Instant::now();
+    config.validate()?;
+    let frames_dir = out_dir.join("frames");
+    std::fs::create_dir_all(&frames_dir).map_err(|e| io_error(&frames_dir, e))?;
+    progress(DemoProgress::Setup);
+    let spec = TrialSpec::from_config(config)?;
+
+    let rate = config.trial.control_rate_hz;
+    let speed = config.perception.forward_speed_mps.max(1e-3);
+    let expected_steps = ((spec.straight_line_m() / speed * rate).ceil() as usize).max(1);
+    let every = (expected_steps / DEMO_FRAME_COUNT).max(1);
+    let mut files = Vec::new();
+    let mut observer = |view: &StepView<'_>| -> Result<(), EvalError> {
+        let r = view.record;
+        let [x, y, _] = r.position_m;
+        let [gx, gy] = view.spec.goal_xy_m;
+        progress(DemoProgress::Step {
+            step: r.step + 1,
+            expected_steps,
+            time_s: r.time_s,
+            distance_to_goal_m: (gx - x).hypot(gy - y),
+        });
+        if r.step.is_multiple_of(every) && files.len() < 2 * DEMO_FRAME_COUNT {
+            let name = format!("frames/step_{:04}.png", r.step);
+            let image = triptych(&view.snapshot, r)?;
+            let path = out_dir.join(&name);
+            save_png(&path, &image).map_err(|e| EvalError::Viz(format!("{}: {e}", path.display())))?;
+            files.push(name);
+        }
+        Ok(())
+    };
+    let result = run_trial(config, Method::Defocus, &spec, &mut observer)?;
+    progress(DemoProgress::Writing);
+
+    let traj_path = out_dir.join("trajectory.png");
+    trajectory_png(&spec, config.trial.goal_radius_m, &[&result], &traj_path)?;
+    files.push("trajectory.png".to_owned());
+    files.push("summary.json".to_owned());
+    files.sort();
+
+    let mut events: Vec<f64> = result
+        .records
+        .iter()
+        .map(|r| r.events_in_window as f64)
+        .collect();
+    events.sort_by(f64::total_cmp);
+    let perception = result.sorted_perception_us();
+    let timing = DemoTiming {
+        perception_us_median: percentile_sorted(&perception, 0.5),
+        perception_us_p99: percentile_sorted(&perception, 0.99),
+        perception_us_mean: perception.iter().sum::<f64>() / perception.len().max(1) as f64,
+        perception_us_per_step: result.records.iter().map(|r| r.perception_us).collect(),
+        wall_s: 0.0,
+    };
+    let mut summary = DemoSummary {
+        blurnav_version: env!("CARGO_PKG_VERSION").to_owned(),
+        result: DemoResult {
+            method: result.method,
+            success: result.success,
+            outcome: result.outcome.clone(),
+            path_length_m: result.path_length_m,
+            straight_line_m: result.straight_line_m,
+            time_s: result.time_s,
+            steps: result.steps,
+            events_per_step_mean: result.mean_events_per_step(),
+            events_per_step_median: percentile_sorted(&events, 0.5),
+            blocked_steps: result.records.iter().filter(|r| r.command.blocked).count(),
+            final_position_m: result.final_position_m,
+            trunk_count: spec.scene.trunks.len(),
+        },
+        files,
+        config: config.clone(),
+        steps: result.records,
+        timing,
+    };
+    summary.timing.wall_s = wall.elapsed().as_secs_f64();
+    let json_path = out_dir.join("summary.json");
+    let json = serde_json::to_string_pretty(&summary).map_err(|e| EvalError::Json {
+        path: json_path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    std::fs::write(&json_path, json + "\n").map_err(|e| io_error(&json_path, e))?;
+    Ok(summary)
+}
+
+/// rendered | event frame | sharpness with the target, side by side.
+fn triptych(snapshot: &Snapshot<'_>, record: &StepRecord) -> Result<RgbImage, EvalError> {
+    let (lum, events, map) = match (snapshot.luminance, snapshot.event_frame, snapshot.map) {
+        (Some(l), Some(e), Some(m)) => (l, e, m),
+        _ => {
+            return Err(EvalError::Viz(
+                "the map source gave no pictures for the triptych".to_owned(),
+            ));
+        }
+    };
+    let (w, h) = (lum.width, lum.height);
+    let rendered = tone_map_luminance(lum);
+    let event_rgb = event_frame_to_rgb(events).resize_nearest(w, h);
+    let mut sharp = apply_colormap(map, Colormap::Inferno, None).resize_nearest(w, h);
+    if let Some([u, v]) = snapshot.target_px {
+        draw_marker(&mut sharp, u, v, MarkerStyle::default());
+    }
+    let t = record.time_s;
+    let panels = [
+        Panel {
+            title: format!("rendered, t = {t:.2} s"),
+            image: rendered,
+        },
+        Panel {
+            title: format!("events in 1 ms: {}", record.events_in_window),
+            image: event_rgb,
+        },
+        Panel {
+            title: if record.command.blocked {
+                "sharpness (blocked)".to_owned()
+            } else {
+                "sharpness + target".to_owned()
+            },
+            image: sharp,
+        },
+    ];
+    Ok(compose_row(&panels))
+}
+
+fn io_error(path: &Path, source: std::io::Error) -> EvalError {
+    EvalError::Io {
+        path: PathBuf::from(path).display().to_string(),
+        source,
+    }
+}
+

@@ -1,0 +1,291 @@
+//! Methods and the map sources behind them: everything that differs
+//! between methods lives behind [`MapSource`]; the trial loop, the policy
+//! and the flight are shared.
+
+use std::fmt;
+use std::str::FromStr;
+use std::time::Instant;
+
+use blurnav_core::{CameraPose, DVec3, EventBuffer, Image, ThinLens};
+use blurnav_esim::EventSimulator;
+use blurnav_focus::{Command, Perception};
+use blurnav_render::{Frame, Renderer};
+use blurnav_scene::Scene;
+use serde::{Deserialize, Serialize};
+
+use crate::{BlurnavConfig, EvalError};
+
+/// A navigation method: what map the shared policy reads (DESIGN §7).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// Events through the f/1.6 lens → sharpness map (the paper's method).
+    Defocus,
+    /// Events through an f/22 lens → the same sharpness pipeline (the
+    /// ablation: what the blur buys).
+    EventsPinhole,
+    /// Renderer depth at f/22, obstacles nearer than Z_f + DoF/2.
+    GtDepth,
+    /// Dense optical flow on f/22 frames → inverse depth.
+    Flow,
+    /// A user-supplied monocular depth model (ONNX).
+    OnnxDepth,
+}
+
+impl Method {
+    /// Every method, in report order.
+    pub const ALL: [Method; 5] = [
+        Method::GtDepth,
+        Method::Defocus,
+        Method::EventsPinhole,
+        Method::Flow,
+        Method::OnnxDepth,
+    ];
+
+    /// The name used on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Defocus => "defocus",
+            Method::EventsPinhole => "events-pinhole",
+            Method::GtDepth => "gt-depth",
+            Method::Flow => "flow",
+            Method::OnnxDepth => "onnx-depth",
+        }
+    }
+
+    /// The f-number the method's camera uses: the configured one for
+    /// `defocus`, 22 (pinhole-like) for the others.
+    pub fn f_number(self, config: &BlurnavConfig) -> f64 {
+        match self {
+            Method::Defocus => config.camera.f_number,
+            _ => PINHOLE_F_NUMBER,
+        }
+    }
+}
+
+/// The f-number of the pinhole-like baselines (the paper's f/22).
+pub const PINHOLE_F_NUMBER: f64 = 22.0;
+
+impl fmt::Display for Method {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Method {
+    type Err = EvalError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Method::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| EvalError::MethodUnavailable {
+                method: s.to_owned(),
+                reason: format!(
+                    "unknown method; known: {}",
+                    Method::ALL.map(Method::name).join(", ")
+                ),
+            })
+    }
+}
+
+/// How the camera moves during one event window: a constant-velocity,
+/// constant-yaw-rate extrapolation of the drone's state at its start (the
+/// window is 1 ms; the control loop's acceleration changes the pose by
+/// micrometres in that time).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WindowMotion {
+    /// Camera pose at the window's start.
+    pub pose: CameraPose,
+    /// World velocity, m/s.
+    pub velocity_mps: DVec3,
+    /// Yaw rate, rad/s.
+    pub yaw_rate_rad_s: f64,
+    /// Window start, µs of simulated time.
+    pub t_start_us: i64,
+    /// Window length, µs.
+    pub window_us: i64,
+    /// Index of this window in the trial (seeds the emulator's phase).
+    pub window_index: u64,
+}
+
+impl WindowMotion {
+    /// The pose `dt_us` microseconds after the window's start.
+    pub fn pose_at(&self, dt_us: i64) -> CameraPose {
+        let dt_s = dt_us as f64 * 1e-6;
+        CameraPose {
+            position_m: self.pose.position_m + self.velocity_mps * dt_s,
+            yaw_rad: self.pose.yaw_rad + self.yaw_rate_rad_s * dt_s,
+            ..self.pose
+        }
+    }
+}
+
+/// What a map source saw and decided in one window.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Observation {
+    /// The policy's command.
+    pub command: Command,
+    /// Events (or pixels, for frame-based methods) the perception step
+    /// processed.
+    pub events_in_window: usize,
+    /// Wall-clock time of the perception step only (not rendering or
+    /// emulation), microseconds.
+    pub perception_us: f64,
+}
+
+/// Borrowed pictures of the last window, for figures.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Snapshot<'a> {
+    /// Rendered luminance at the window's end (linear).
+    pub luminance: Option<&'a Image<f32>>,
+    /// Event count per pixel over the window.
+    pub event_frame: Option<&'a Image<u16>>,
+    /// The map the policy read (sharpness, inverse depth, …).
+    pub map: Option<&'a Image<f32>>,
+    /// The chosen free-space target, pixels (`None` when blocked or off
+    /// the image).
+    pub target_px: Option<[f32; 2]>,
+}
+
+/// The method-specific half of a trial step: look at the scene from the
+/// moving camera and produce a command. Implementations own all their
+/// buffers and reuse them across windows.
+pub trait MapSource {
+    /// The method this source implements.
+    fn method(&self) -> Method;
+
+    /// Observe one window. `goal_bearing_rad` is the goal's direction
+    /// relative to the camera heading, (yaw left-positive, pitch up-positive).
+    fn observe(
+        &mut self,
+        scene: &Scene,
+        motion: &WindowMotion,
+        goal_bearing_rad: (f64, f64),
+    ) -> Result<Observation, EvalError>;
+
+    /// Pictures of the last window.
+    fn snapshot(&self) -> Snapshot<'_>;
+}
+
+/// Build the map source for `method`.
+pub fn map_source(
+    config: &BlurnavConfig,
+    method: Method,
+    seed: u64,
+) -> Result<Box<dyn MapSource>, EvalError> {
+    match method {
+        Method::Defocus | Method::EventsPinhole => Ok(Box::new(EventSource::new(
+            config,
+            method,
+            config.camera.with_f_number(method.f_number(config)),
+            seed,
+        )?)),
+        Method::GtDepth | Method::Flow | Method::OnnxDepth => Err(EvalError::MethodUnavailable {
+            method: method.name().to_owned(),
+            reason: "not implemented yet (issue 7)".to_owned(),
+        }),
+    }
+}
+
+/// Event-camera methods: render sub-frames over the window, emulate the
+/// sensor from a random steady-state phase (DESIGN §4's fast mode), run
+/// the sharpness perception.
+pub struct EventSource {
+    method: Method,
+    renderer: Renderer,
+    esim: EventSimulator,
+    perception: Perception,
+    frame: Frame,
+    events: EventBuffer,
+    subsamples: u32,
+    last_target_px: Option<[f32; 2]>,
+}
+
+impl EventSource {
+    /// A source for `method` with the given lens.
+    pub fn new(
+        config: &BlurnavConfig,
+        method: Method,
+        lens: ThinLens,
+        seed: u64,
+    ) -> Result<Self, EvalError> {
+        let (w, h) = (lens.width_px as usize, lens.height_px as usize);
+        let renderer =
+            Renderer::new(&lens, &config.render).map_err(|e| EvalError::Render(e.to_string()))?;
+        let esim = EventSimulator::new(w, h, &config.esim, seed)
+            .map_err(|e| EvalError::Esim(e.to_string()))?;
+        let perception = Perception::new(&lens, &config.perception)
+            .map_err(|e| EvalError::Perception(e.to_string()))?;
+        Ok(Self {
+            method,
+            renderer,
+            esim,
+            perception,
+            frame: Frame::new(w, h),
+            events: EventBuffer::new(),
+            subsamples: config.trial.sensor_subsamples,
+            last_target_px: None,
+        })
+    }
+}
+
+impl MapSource for EventSource {
+    fn method(&self) -> Method {
+        self.method
+    }
+
+    fn observe(
+        &mut self,
+        scene: &Scene,
+        motion: &WindowMotion,
+        goal_bearing_rad: (f64, f64),
+    ) -> Result<Observation, EvalError> {
+        self.events.clear();
+        let n = i64::from(self.subsamples.max(2));
+        for k in 0..n {
+            // Sub-samples spread evenly over [t − 1, t − 1 + ΔT] µs: the
+            // emulator emits the events of (t_prev, t], so the window's
+            // events land in [t, t + ΔT), the perception's half-open window.
+            let dt_us = motion.window_us * k / (n - 1) - 1;
+            let pose = motion.pose_at(dt_us);
+            self.renderer
+                .render(scene, &pose, &mut self.frame)
+                .map_err(|e| EvalError::Render(e.to_string()))?;
+            let t_us = motion.t_start_us + dt_us;
+            if k == 0 {
+                self.esim
+                    .reset_random_phase(&self.frame.luminance, t_us, motion.window_index)
+                    .map_err(|e| EvalError::Esim(e.to_string()))?;
+            } else {
+                self.esim
+                    .advance(&self.frame.luminance, t_us, &mut self.events)
+                    .map_err(|e| EvalError::Esim(e.to_string()))?;
+            }
+        }
+        let (yaw, pitch) = goal_bearing_rad;
+        let t0 = motion.t_start_us;
+        let t1 = t0 + motion.window_us;
+        let started = Instant::now();
+        self.perception.set_goal_bearing(yaw, pitch);
+        let command = self
+            .perception
+            .process_window(self.events.as_slice(), t0, t1)
+            .map_err(|e| EvalError::Perception(e.to_string()))?;
+        let perception_us = started.elapsed().as_secs_f64() * 1e6;
+        self.last_target_px = command.target_px;
+        Ok(Observation {
+            events_in_window: self.events.len(),
+            command,
+            perception_us,
+        })
+    }
+
+    fn snapshot(&self) -> Snapshot<'_> {
+        Snapshot {
+            luminance: Some(&self.frame.luminance),
+            event_frame: Some(self.perception.event_frame().counts()),
+            map: Some(&self.perception.sharpness().values),
+            target_px: self.last_target_px,
+        }
+    }
+}

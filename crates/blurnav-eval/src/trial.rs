@@ -1,0 +1,331 @@
+//! One closed-loop trial: perceive → command → fly, until the goal, a
+//! collision or the time limit.
+
+use blurnav_core::DVec3;
+use blurnav_nav::{
+    DroneState, GoalRegion, Quadrotor, SegmentEnd, Setpoint, body_flu_to_world, check_collision,
+    fly_segment, wrap_angle_rad,
+};
+use blurnav_scene::{KeepOut, Obstacle, Scene};
+use serde::{Deserialize, Serialize};
+
+use crate::method::{MapSource, Method, Snapshot, WindowMotion, map_source};
+use crate::{BlurnavConfig, EvalError};
+
+/// What one trial flies: the scene, the start and the goal.
+#[derive(Debug, Clone)]
+pub struct TrialSpec {
+    /// The world.
+    pub scene: Scene,
+    /// Start, world x and y in metres (flown at `flight.altitude_m`).
+    pub start_xy_m: [f64; 2],
+    /// Goal centre, world x and y in metres.
+    pub goal_xy_m: [f64; 2],
+    /// Initial heading, radians; `None` faces the goal.
+    pub start_yaw_rad: Option<f64>,
+    /// Seed for everything random in the trial (emulator thresholds,
+    /// window phases).
+    pub seed: u64,
+}
+
+impl TrialSpec {
+    /// The trial the configuration describes: the forest generated from
+    /// `[scene]` with `trial.seed`, with trunk-free discs of
+    /// `trial.keep_out_radius_m` added around the start and the goal.
+    pub fn from_config(config: &BlurnavConfig) -> Result<Self, EvalError> {
+        config.validate()?;
+        let t = &config.trial;
+        let mut params = config.scene.clone();
+        for c in [t.start_xy_m, t.goal_xy_m] {
+            if t.keep_out_radius_m > 0.0 {
+                params.keep_out.push(KeepOut {
+                    center_xy_m: c,
+                    radius_m: t.keep_out_radius_m,
+                });
+            }
+        }
+        let scene = Scene::generate(&params, t.seed).map_err(|e| EvalError::Scene(e.to_string()))?;
+        Ok(Self {
+            scene,
+            start_xy_m: t.start_xy_m,
+            goal_xy_m: t.goal_xy_m,
+            start_yaw_rad: t.start_yaw_rad,
+            seed: t.seed,
+        })
+    }
+
+    /// Straight-line distance from start to goal, metres.
+    pub fn straight_line_m(&self) -> f64 {
+        let [sx, sy] = self.start_xy_m;
+        let [gx, gy] = self.goal_xy_m;
+        (gx - sx).hypot(gy - sy)
+    }
+}
+
+/// The policy's decision in one step, as recorded.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CommandRecord {
+    /// Free-space target in the image, pixels (`None` when blocked or
+    /// off the image).
+    pub target_px: Option<[f32; 2]>,
+    /// Target bearing relative to the heading, radians (left positive).
+    pub target_yaw_rad: f64,
+    /// Commanded velocity, body FLU, m/s.
+    pub velocity_body_mps: [f64; 3],
+    /// The policy found no free region wide enough.
+    pub blocked: bool,
+}
+
+/// One control step.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StepRecord {
+    /// Step index from 0.
+    pub step: usize,
+    /// Simulated time at the window's start, seconds.
+    pub time_s: f64,
+    /// Robot (camera) position, world metres.
+    pub position_m: [f64; 3],
+    /// Heading, radians.
+    pub yaw_rad: f64,
+    /// World velocity, m/s.
+    pub velocity_mps: [f64; 3],
+    /// The command computed from this window.
+    pub command: CommandRecord,
+    /// Events in the 1 ms window (pixels, for frame-based methods).
+    pub events_in_window: usize,
+    /// Wall-clock time of the perception call alone, microseconds. Not
+    /// reproducible: kept out of anything compared byte for byte.
+    #[serde(skip)]
+    pub perception_us: f64,
+}
+
+/// What the robot hit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CollisionRecord {
+    /// `trunk`, `wall`, `floor` or `ceiling`.
+    pub kind: String,
+    /// Index into `scene.trunks` for a trunk.
+    pub trunk_index: Option<usize>,
+    /// Robot centre at contact, world metres.
+    pub position_m: [f64; 3],
+    /// Simulated time of contact, seconds.
+    pub time_s: f64,
+}
+
+impl CollisionRecord {
+    fn new(obstacle: Obstacle, p: DVec3, time_s: f64) -> Self {
+        let (kind, trunk_index) = match obstacle {
+            Obstacle::Trunk(i) => ("trunk", Some(i)),
+            Obstacle::Wall => ("wall", None),
+            Obstacle::Floor => ("floor", None),
+            Obstacle::Ceiling => ("ceiling", None),
+        };
+        Self {
+            kind: kind.to_owned(),
+            trunk_index,
+            position_m: p.to_array(),
+            time_s,
+        }
+    }
+}
+
+/// How a trial ended.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case", tag = "outcome")]
+pub enum Outcome {
+    /// Entered the goal region without touching anything.
+    ReachedGoal,
+    /// Touched an obstacle.
+    Collided(CollisionRecord),
+    /// Ran out of time.
+    TimedOut,
+}
+
+/// The result of one trial.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrialResult {
+    /// The method flown.
+    pub method: Method,
+    /// Reached the goal without a collision within the time limit.
+    pub success: bool,
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Distance flown, metres.
+    pub path_length_m: f64,
+    /// Straight-line start–goal distance, metres.
+    pub straight_line_m: f64,
+    /// Simulated flight time, seconds.
+    pub time_s: f64,
+    /// Control steps taken.
+    pub steps: usize,
+    /// Final robot position, world metres.
+    pub final_position_m: [f64; 3],
+    /// Every control step.
+    pub records: Vec<StepRecord>,
+}
+
+impl TrialResult {
+    /// Perception wall-clock times of all steps, microseconds, sorted.
+    pub fn sorted_perception_us(&self) -> Vec<f64> {
+        let mut t: Vec<f64> = self.records.iter().map(|r| r.perception_us).collect();
+        t.sort_by(f64::total_cmp);
+        t
+    }
+
+    /// Mean events per window.
+    pub fn mean_events_per_step(&self) -> f64 {
+        if self.records.is_empty() {
+            return 0.0;
+        }
+        self.records.iter().map(|r| r.events_in_window as f64).sum::<f64>()
+            / self.records.len() as f64
+    }
+}
+
+/// What an observer sees after each step's perception, before flying it.
+pub struct StepView<'a> {
+    /// The step as recorded.
+    pub record: &'a StepRecord,
+    /// Pictures of the window.
+    pub snapshot: Snapshot<'a>,
+    /// The scene flown.
+    pub spec: &'a TrialSpec,
+}
+
+/// Fly one trial of `method` with `config` on `spec`. `observer` is called
+/// once per step (after perception, before flight); an error from it stops
+/// the trial.
+pub fn run_trial(
+    config: &BlurnavConfig,
+    method: Method,
+    spec: &TrialSpec,
+    observer: &mut dyn FnMut(&StepView<'_>) -> Result<(), EvalError>,
+) -> Result<TrialResult, EvalError> {
+    config.validate()?;
+    let mut source = map_source(config, method, spec.seed)?;
+    run_trial_with(config, source.as_mut(), spec, observer)
+}
+
+/// [`run_trial`] with a map source the caller built (other crates' methods,
+/// or a source reused across trials).
+pub fn run_trial_with(
+    config: &BlurnavConfig,
+    source: &mut dyn MapSource,
+    spec: &TrialSpec,
+    observer: &mut dyn FnMut(&StepView<'_>) -> Result<(), EvalError>,
+) -> Result<TrialResult, EvalError> {
+    let flight = &config.flight;
+    let trial = &config.trial;
+    let radius_m = config.perception.robot_radius_m;
+    let [sx, sy] = spec.start_xy_m;
+    let [gx, gy] = spec.goal_xy_m;
+    let start = DVec3::new(sx, sy, flight.altitude_m);
+    let yaw0 = spec.start_yaw_rad.unwrap_or_else(|| (gy - sy).atan2(gx - sx));
+    let mut quad = Quadrotor::new(flight, DroneState::at_rest(start, yaw0))?;
+    let goal = GoalRegion {
+        center_xy_m: spec.goal_xy_m,
+        radius_m: trial.goal_radius_m,
+    };
+    let period_us = trial.control_period_us();
+    let window_us = config.perception.window_us;
+    if window_us <= 0 || window_us > period_us {
+        return Err(EvalError::Trial(format!(
+            "perception.window_us ({window_us} µs) must be in 1..={period_us} µs, one control period at trial.control_rate_hz = {}",
+            trial.control_rate_hz
+        )));
+    }
+    let max_steps = (trial.time_limit_s * 1e6 / period_us as f64).ceil() as usize;
+
+    let mut records = Vec::with_capacity(max_steps.min(100_000));
+    let mut path_length_m = 0.0;
+    let mut outcome = Outcome::TimedOut;
+    if let Some(c) = check_collision(&spec.scene, start, radius_m, 0.0) {
+        outcome = Outcome::Collided(CollisionRecord::new(c.obstacle, c.position_m, 0.0));
+    } else if goal.contains(start) {
+        outcome = Outcome::ReachedGoal;
+    } else {
+        for step in 0..max_steps {
+            let s = *quad.state();
+            let t_start_us = step as i64 * period_us;
+            let motion = WindowMotion {
+                pose: s.camera_pose(),
+                velocity_mps: s.velocity_mps,
+                yaw_rate_rad_s: s.yaw_rate_rad_s,
+                t_start_us,
+                window_us,
+                window_index: step as u64,
+            };
+            let to_goal = DVec3::new(gx, gy, flight.altitude_m) - s.position_m;
+            let bearing = (
+                wrap_angle_rad(to_goal.y.atan2(to_goal.x) - s.yaw_rad),
+                to_goal.z.atan2(to_goal.truncate().length()),
+            );
+            let obs = source.observe(&spec.scene, &motion, bearing)?;
+            let cmd = &obs.command;
+            let record = StepRecord {
+                step,
+                time_s: t_start_us as f64 * 1e-6,
+                position_m: s.position_m.to_array(),
+                yaw_rad: s.yaw_rad,
+                velocity_mps: s.velocity_mps.to_array(),
+                command: CommandRecord {
+                    target_px: cmd.target_px,
+                    target_yaw_rad: cmd.target_yaw_rad,
+                    velocity_body_mps: cmd.velocity_body_mps,
+                    blocked: cmd.blocked,
+                },
+                events_in_window: obs.events_in_window,
+                perception_us: obs.perception_us,
+            };
+            observer(&StepView {
+                record: &record,
+                snapshot: source.snapshot(),
+                spec,
+            })?;
+            let setpoint = Setpoint {
+                velocity_world_mps: body_flu_to_world(cmd.velocity_body_mps, s.yaw_rad),
+                yaw_rad: Some(wrap_angle_rad(s.yaw_rad + cmd.target_yaw_rad)),
+                hold_altitude_m: Some(flight.altitude_m),
+            };
+            records.push(record);
+            // Fly exactly to the next window's start time.
+            let next_t_s = (step as i64 + 1) as f64 * period_us as f64 * 1e-6;
+            let duration_s = next_t_s - quad.state().time_s;
+            match fly_segment(
+                &mut quad,
+                &setpoint,
+                duration_s,
+                &spec.scene,
+                radius_m,
+                &goal,
+                &mut path_length_m,
+            )? {
+                SegmentEnd::Elapsed => {}
+                SegmentEnd::ReachedGoal => {
+                    outcome = Outcome::ReachedGoal;
+                    break;
+                }
+                SegmentEnd::Collided(c) => {
+                    outcome = Outcome::Collided(CollisionRecord::new(
+                        c.obstacle,
+                        c.position_m,
+                        c.time_s,
+                    ));
+                    break;
+                }
+            }
+        }
+    }
+    let s = quad.state();
+    Ok(TrialResult {
+        method: source.method(),
+        success: outcome == Outcome::ReachedGoal,
+        outcome,
+        path_length_m,
+        straight_line_m: spec.straight_line_m(),
+        time_s: s.time_s,
+        steps: records.len(),
+        final_position_m: s.position_m.to_array(),
+        records,
+    })
+}

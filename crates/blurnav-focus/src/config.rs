@@ -1,0 +1,389 @@
+use blurnav_core::{ConfigError, check_finite, check_positive};
+use serde::{Deserialize, Serialize};
+
+/// How the event frame `E` (per-pixel |p| counts) becomes a sharpness map `F`.
+///
+/// Every measure is evaluated on a grid of windows: sample `(i, j)` covers the
+/// `window_px × window_px` square of pixels starting at
+/// `(i·stride_px + o, j·stride_px + o)` with `o = ⌊(stride_px − window_px)/2⌋`
+/// (so the window is centred on its `stride_px` cell; with `stride_px = 1` this
+/// is OpenCV's anchor convention), clipped to the image: at the borders the
+/// statistic is taken over the pixels that lie inside (no padding).
+///
+/// In TOML: `measure = { kind = "local_variance", window_px = 32, stride_px = 8 }`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum FocusMeasure {
+    /// The paper's measure (§2.2): sliding-window variance of `E`,
+    /// `F = ⟨E²⟩ − ⟨E⟩²` over the window, from integral images of `E` and
+    /// `E²` (O(1) per sample). Units (events/px)². `stride_px = 1` gives the
+    /// dense per-pixel map; a coarser stride samples the same sliding window.
+    LocalVariance {
+        /// Window side, pixels (paper: 32).
+        window_px: u32,
+        /// Distance between samples, pixels (1 = every pixel; ≤ `window_px`).
+        stride_px: u32,
+    },
+    /// Variance on a grid of non-overlapping `tile_px` tiles (the sliding
+    /// variance sampled with stride = window).
+    TiledVariance {
+        /// Tile side, pixels.
+        tile_px: u32,
+    },
+    /// Event rate: mean count per pixel in the window, `F = ⟨E⟩`
+    /// (events/px per time window). Blind to structure, a baseline.
+    EventRate {
+        /// Window side, pixels.
+        window_px: u32,
+        /// Distance between samples, pixels (≤ `window_px`).
+        stride_px: u32,
+    },
+    /// Laplacian energy: `F = ⟨(∇²E)²⟩` with the 4-neighbour Laplacian
+    /// `∇²E = 4E(x,y) − E(x±1,y) − E(x,y±1)` (borders replicated). Units events²/px.
+    LaplacianEnergy {
+        /// Window side, pixels.
+        window_px: u32,
+        /// Distance between samples, pixels (≤ `window_px`).
+        stride_px: u32,
+    },
+    /// Tenengrad (gradient energy): `F = ⟨Gx² + Gy²⟩` with 3×3 Sobel
+    /// gradients of `E` (borders replicated). Units events²/px.
+    Tenengrad {
+        /// Window side, pixels.
+        window_px: u32,
+        /// Distance between samples, pixels (≤ `window_px`).
+        stride_px: u32,
+    },
+}
+
+impl Default for FocusMeasure {
+    fn default() -> Self {
+        Self::LocalVariance {
+            window_px: 32,
+            stride_px: 8,
+        }
+    }
+}
+
+impl FocusMeasure {
+    /// `(window_px, stride_px)` of the sampling grid.
+    pub fn window_and_stride_px(&self) -> (u32, u32) {
+        match *self {
+            Self::LocalVariance {
+                window_px,
+                stride_px,
+            }
+            | Self::EventRate {
+                window_px,
+                stride_px,
+            }
+            | Self::LaplacianEnergy {
+                window_px,
+                stride_px,
+            }
+            | Self::Tenengrad {
+                window_px,
+                stride_px,
+            } => (window_px, stride_px),
+            Self::TiledVariance { tile_px } => (tile_px, tile_px),
+        }
+    }
+
+    /// Field-relative validation (`window_px`, `stride_px`, `tile_px`).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if let Self::TiledVariance { tile_px } = *self {
+            if tile_px == 0 {
+                return Err(ConfigError::new("tile_px", "must be at least 1, got 0"));
+            }
+            return Ok(());
+        }
+        let (window_px, stride_px) = self.window_and_stride_px();
+        if window_px == 0 {
+            return Err(ConfigError::new("window_px", "must be at least 1, got 0"));
+        }
+        if stride_px == 0 || stride_px > window_px {
+            return Err(ConfigError::new(
+                "stride_px",
+                format!("must be in 1..=window_px ({window_px}), got {stride_px}"),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The adaptive threshold that splits the sharpness map into near (sharp,
+/// above) and far (blurred, below). A sample is an obstacle when
+/// `F > max(threshold, min_sharpness)`.
+///
+/// In TOML: `threshold = { kind = "otsu" }` or `{ kind = "mean_std", k = 2.0 }`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ThresholdRule {
+    /// Otsu's method: the split that maximises the between-class variance
+    /// of the map's values (256-bin histogram over [min, max]).
+    Otsu,
+    /// `mean + k·σ` of the map's values (population σ).
+    MeanStd {
+        /// Number of standard deviations above the mean (dimensionless).
+        k: f64,
+    },
+    /// The `p`-th percentile of the map's values (nearest rank).
+    Percentile {
+        /// Percentile in [0, 100].
+        p: f64,
+    },
+}
+
+impl Default for ThresholdRule {
+    fn default() -> Self {
+        Self::Otsu
+    }
+}
+
+impl ThresholdRule {
+    /// Field-relative validation (`k`, `p`).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        match *self {
+            Self::Otsu => Ok(()),
+            Self::MeanStd { k } => check_finite("k", k),
+            Self::Percentile { p } => {
+                if p.is_finite() && (0.0..=100.0).contains(&p) {
+                    Ok(())
+                } else {
+                    Err(ConfigError::new(
+                        "p",
+                        format!("must be in [0, 100], got {p}"),
+                    ))
+                }
+            }
+        }
+    }
+}
+
+/// The `[perception]` section: event frame, focus measure, threshold, and
+/// the free-space policy shared by every method of the benchmark.
+///
+/// Distances "at Z_f" are converted to image angles at the lens's focus
+/// distance: that is where the method sees obstacles sharply.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PerceptionConfig {
+    /// Integration time ΔT of one event frame, µs. Default 1000 (the paper's 1 ms).
+    pub window_us: i64,
+    /// Focus measure. Default 32×32 local variance sampled every 8 px.
+    pub measure: FocusMeasure,
+    /// Adaptive threshold rule. Default Otsu.
+    pub threshold: ThresholdRule,
+    /// Absolute floor on sharpness for a sample to count as an obstacle, in
+    /// the measure's units. Default 0.01 (events/px)²: a 32×32 window needs
+    /// about 10 events (≈1 % of its pixels) to pass, far above a noise floor of
+    /// ~1e-3 events/px per ms. Without it the adaptive threshold splits pure
+    /// noise into "obstacles". For Laplacian energy or Tenengrad use ~20× more.
+    pub min_sharpness: f64,
+    /// Robot radius, m. Default 0.25.
+    pub robot_radius_m: f64,
+    /// Extra clearance each side of the robot, m. Default 0.05.
+    pub clearance_margin_m: f64,
+    /// Constant forward speed, m/s. Default 1.5.
+    pub forward_speed_mps: f64,
+    /// Largest lateral speed command, m/s. Default 1.0.
+    pub max_lateral_speed_mps: f64,
+    /// Lateral gain (dimensionless): `v_y = gain · v_x · tan(target yaw)`, so
+    /// 1.0 points the velocity at the target. Default 1.0.
+    pub lateral_gain: f64,
+    /// Vertical gain: `v_z = gain · v_x · tan(target pitch)`. Default 0.0
+    /// (altitude held by the flight controller).
+    pub vertical_gain: f64,
+    /// Largest vertical speed command, m/s. Default 0.5.
+    pub max_vertical_speed_mps: f64,
+    /// Goal blending weight in [0, 1] when the goal bearing is not itself
+    /// clear: target = w·(clear bearing nearest the goal) + (1 − w)·(centre of
+    /// the chosen free region). Default 0.5.
+    pub goal_weight: f64,
+    /// Fraction of the considered rows of a mask column that must be
+    /// obstacle for the column to count as blocked, in (0, 1]. Default 0.25.
+    pub column_occupancy_min: f64,
+    /// Rows of the mask that count, as fractions of the image height from
+    /// the top, `[top, bottom]`. Default `[0.0, 1.0]` (all rows).
+    pub rows_considered_frac: [f64; 2],
+    /// Free gaps between blocked columns narrower than this width at Z_f are
+    /// filled, m. Default 0.8: flying at a trunk, the focus of expansion
+    /// leaves an event-free hole inside its outline; filling it stops the
+    /// policy from aiming at the hole (a 0.4 m trunk's hole is filled down to
+    /// 0.75 m away). Real gaps narrower than this are given up: choose it
+    /// above the robot's width plus margins (0.6 m by default).
+    pub fill_gap_m: f64,
+    /// Blocked column runs narrower than this width at Z_f are dropped as
+    /// speckle, m. Default 0.05.
+    pub min_obstacle_width_m: f64,
+    /// Whether the image border counts as free (the unseen world beyond
+    /// may continue a free region) rather than as an obstacle. Default true.
+    pub border_is_free: bool,
+    /// Extra cost for switching to a free region that does not contain the
+    /// previous target, rad. Stops flip-flopping around a trunk dead ahead.
+    /// Default 0.1.
+    pub switch_penalty_rad: f64,
+    /// Forward speed when no free region is wide enough (the brake), m/s.
+    /// Default 0.0 (stop).
+    pub blocked_forward_speed_mps: f64,
+    /// Lateral speed when blocked, towards the side with more free columns,
+    /// m/s. Default 0.0 (stop).
+    pub blocked_lateral_speed_mps: f64,
+    /// Drop (and count) out-of-order or off-sensor events instead of
+    /// returning an error. Default false (error).
+    pub drop_invalid_events: bool,
+}
+
+impl Default for PerceptionConfig {
+    fn default() -> Self {
+        Self {
+            window_us: 1000,
+            measure: FocusMeasure::default(),
+            threshold: ThresholdRule::default(),
+            min_sharpness: 0.01,
+            robot_radius_m: 0.25,
+            clearance_margin_m: 0.05,
+            forward_speed_mps: 1.5,
+            max_lateral_speed_mps: 1.0,
+            lateral_gain: 1.0,
+            vertical_gain: 0.0,
+            max_vertical_speed_mps: 0.5,
+            goal_weight: 0.5,
+            column_occupancy_min: 0.25,
+            rows_considered_frac: [0.0, 1.0],
+            fill_gap_m: 0.8,
+            min_obstacle_width_m: 0.05,
+            border_is_free: true,
+            switch_penalty_rad: 0.1,
+            blocked_forward_speed_mps: 0.0,
+            blocked_lateral_speed_mps: 0.0,
+            drop_invalid_events: false,
+        }
+    }
+}
+
+fn check_non_negative(field: &str, value: f64) -> Result<(), ConfigError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::new(
+            field,
+            format!("must be a finite number >= 0, got {value}"),
+        ))
+    }
+}
+
+fn check_unit_interval(field: &str, value: f64) -> Result<(), ConfigError> {
+    if value.is_finite() && (0.0..=1.0).contains(&value) {
+        Ok(())
+    } else {
+        Err(ConfigError::new(
+            field,
+            format!("must be in [0, 1], got {value}"),
+        ))
+    }
+}
+
+impl PerceptionConfig {
+    /// Check every field; the error names the field relative to the
+    /// section (`measure.window_px`, `goal_weight`); wrap with
+    /// [`ConfigError::within`]`("perception")`.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.window_us <= 0 {
+            return Err(ConfigError::new(
+                "window_us",
+                format!("must be at least 1 µs, got {}", self.window_us),
+            ));
+        }
+        self.measure.validate().map_err(|e| e.within("measure"))?;
+        self.threshold.validate().map_err(|e| e.within("threshold"))?;
+        check_non_negative("min_sharpness", self.min_sharpness)?;
+        check_positive("robot_radius_m", self.robot_radius_m)?;
+        check_non_negative("clearance_margin_m", self.clearance_margin_m)?;
+        check_non_negative("forward_speed_mps", self.forward_speed_mps)?;
+        check_non_negative("max_lateral_speed_mps", self.max_lateral_speed_mps)?;
+        check_non_negative("lateral_gain", self.lateral_gain)?;
+        check_non_negative("vertical_gain", self.vertical_gain)?;
+        check_non_negative("max_vertical_speed_mps", self.max_vertical_speed_mps)?;
+        check_unit_interval("goal_weight", self.goal_weight)?;
+        check_unit_interval("column_occupancy_min", self.column_occupancy_min)?;
+        if self.column_occupancy_min == 0.0 {
+            return Err(ConfigError::new(
+                "column_occupancy_min",
+                "must be > 0 (0 would block every column), got 0",
+            ));
+        }
+        let [top, bottom] = self.rows_considered_frac;
+        if !(top.is_finite() && bottom.is_finite() && 0.0 <= top && top < bottom && bottom <= 1.0)
+        {
+            return Err(ConfigError::new(
+                "rows_considered_frac",
+                format!("must satisfy 0 <= top < bottom <= 1, got [{top}, {bottom}]"),
+            ));
+        }
+        check_non_negative("fill_gap_m", self.fill_gap_m)?;
+        check_non_negative("min_obstacle_width_m", self.min_obstacle_width_m)?;
+        check_non_negative("switch_penalty_rad", self.switch_penalty_rad)?;
+        check_non_negative("blocked_forward_speed_mps", self.blocked_forward_speed_mps)?;
+        check_non_negative("blocked_lateral_speed_mps", self.blocked_lateral_speed_mps)?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_validate_and_round_trip_through_toml() {
+        let c = PerceptionConfig::default();
+        c.validate().unwrap();
+        let text = toml::to_string(&c).unwrap();
+        let back: PerceptionConfig = toml::from_str(&text).unwrap();
+        assert_eq!(back, c);
+        let c: PerceptionConfig = toml::from_str(
+            "window_us = 500\nmeasure = { kind = \"tenengrad\", window_px = 16, stride_px = 4 }\nthreshold = { kind = \"mean_std\", k = 2.5 }",
+        )
+        .unwrap();
+        assert_eq!(c.window_us, 500);
+        assert_eq!(c.measure.window_and_stride_px(), (16, 4));
+        assert_eq!(c.threshold, ThresholdRule::MeanStd { k: 2.5 });
+    }
+
+    #[test]
+    fn bad_values_name_the_field() {
+        let c = PerceptionConfig { window_us: 0, ..Default::default() };
+        assert_eq!(c.validate().unwrap_err().field, "window_us");
+        let c = PerceptionConfig {
+            measure: FocusMeasure::LocalVariance { window_px: 8, stride_px: 16 },
+            ..Default::default()
+        };
+        let e = c.validate().unwrap_err().within("perception");
+        assert_eq!(e.field, "perception.measure.stride_px");
+        assert!(e.reason.contains("16"), "{e}");
+        let c = PerceptionConfig {
+            threshold: ThresholdRule::Percentile { p: 101.0 },
+            ..Default::default()
+        };
+        assert_eq!(c.validate().unwrap_err().field, "threshold.p");
+        let c = PerceptionConfig { goal_weight: f64::NAN, ..Default::default() };
+        assert_eq!(c.validate().unwrap_err().field, "goal_weight");
+        let c = PerceptionConfig { robot_radius_m: -1.0, ..Default::default() };
+        assert_eq!(c.validate().unwrap_err().field, "robot_radius_m");
+        let c = PerceptionConfig { rows_considered_frac: [0.5, 0.5], ..Default::default() };
+        assert_eq!(c.validate().unwrap_err().field, "rows_considered_frac");
+    }
+
+    #[test]
+    fn unknown_fields_are_rejected() {
+        let e = toml::from_str::<PerceptionConfig>("window_ms = 1").unwrap_err();
+        assert!(e.to_string().contains("window_ms"), "{e}");
+        let e = toml::from_str::<PerceptionConfig>(
+            "measure = { kind = \"local_variance\", window_px = 32, stride_px = 8, sride = 1 }",
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("sride"), "{e}");
+        let e = toml::from_str::<PerceptionConfig>("threshold = { kind = \"otsux\" }").unwrap_err();
+        assert!(e.to_string().contains("otsux"), "{e}");
+    }
+}

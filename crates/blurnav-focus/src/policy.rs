@@ -1,0 +1,428 @@
+//! The free-space policy every method of the benchmark shares: obstacle
+//! mask in, velocity command out.
+//!
+//! It reasons per image column. A column is blocked when enough of its
+//! considered rows are obstacle; narrow blocked runs are dropped as
+//! speckle; narrow free gaps *between* blocked runs are filled, because
+//! flying at a trunk the focus of expansion leaves an event-free hole
+//! inside its outline, and a policy aiming at "low sharpness" would aim
+//! straight at it. The remaining free runs are free regions; one is
+//! usable when the robot (its radius plus a margin, seen at Z_f) fits in
+//! it; the usable region nearest the goal bearing wins (with hysteresis),
+//! and the robot flies at constant forward speed with a lateral velocity
+//! towards the chosen bearing.
+
+use blurnav_core::{Image, ThinLens};
+use serde::{Deserialize, Serialize};
+
+use crate::PerceptionConfig;
+
+/// Steering angles beyond this are clamped before taking the tangent, so
+/// that a goal behind the robot still gives a finite lateral command.
+const MAX_STEER_RAD: f64 = 1.4;
+
+/// What the robot should do after one window.
+///
+/// Body frame FLU: x forward, y left, z up. Bearings are relative to the
+/// optical axis: `target_yaw_rad > 0` = target left of it, `target_pitch_rad
+/// > 0` = above it. Every field is finite, always.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Command {
+    /// End of the window this command answers (exclusive), µs.
+    pub t_us: i64,
+    /// The target in sensor pixel coordinates, `[u, v]` (u right, v down);
+    /// `None` when blocked or when the target lies outside the image.
+    pub target_px: Option<[f32; 2]>,
+    /// Target bearing, rad, + = left. When blocked: the image edge on the
+    /// escape side.
+    pub target_yaw_rad: f64,
+    /// Target elevation, rad, + = up (the goal's elevation: the policy
+    /// reasons per column only).
+    pub target_pitch_rad: f64,
+    /// Desired velocity in the body frame `[forward, left, up]`, m/s.
+    pub velocity_body_mps: [f64; 3],
+    /// No free region wide enough for the robot: the velocity is the brake
+    /// command (`blocked_forward_speed_mps`, `blocked_lateral_speed_mps`).
+    pub blocked: bool,
+    /// Events in the window (0 when the command came from a mask alone).
+    pub events_in_window: usize,
+}
+
+/// A run of free image columns, with the bearings the robot's centre may
+/// take inside it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FreeRegion {
+    /// First free mask column.
+    pub first_col: usize,
+    /// One past the last free mask column.
+    pub end_col: usize,
+    /// Bearing of its left edge, rad (+ = left).
+    pub left_yaw_rad: f64,
+    /// Bearing of its right edge, rad.
+    pub right_yaw_rad: f64,
+    /// Leftmost bearing with the robot's clearance to the edge; `+∞` when
+    /// the region runs into a free image border.
+    pub clear_left_yaw_rad: f64,
+    /// Rightmost bearing with clearance; `−∞` at a free image border.
+    pub clear_right_yaw_rad: f64,
+}
+
+impl FreeRegion {
+    /// True when the robot fits: some bearing has clearance to both edges.
+    pub fn wide_enough(&self) -> bool {
+        self.clear_right_yaw_rad <= self.clear_left_yaw_rad
+    }
+
+    /// Angular distance from `yaw_rad` to the clear bearings (0 inside).
+    pub fn distance_rad(&self, yaw_rad: f64) -> f64 {
+        if yaw_rad > self.clear_left_yaw_rad {
+            yaw_rad - self.clear_left_yaw_rad
+        } else if yaw_rad < self.clear_right_yaw_rad {
+            self.clear_right_yaw_rad - yaw_rad
+        } else {
+            0.0
+        }
+    }
+}
+
+/// What the policy keeps between windows (hysteresis) and its reusable
+/// buffers: create one per robot, pass it to every call.
+#[derive(Debug, Clone, Default)]
+pub struct PolicyState {
+    prev_target_yaw_rad: Option<f64>,
+    occupancy: Vec<f32>,
+    blocked: Vec<bool>,
+    edge_yaw_rad: Vec<f64>,
+    edge_key: Option<(usize, [u64; 3])>,
+    regions: Vec<FreeRegion>,
+}
+
+impl PolicyState {
+    /// Fresh state, no previous target.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Fresh state with buffers for masks up to `mask_width` columns, so
+    /// that the first call allocates nothing.
+    pub fn with_capacity(mask_width: usize) -> Self {
+        Self {
+            occupancy: Vec::with_capacity(mask_width),
+            blocked: Vec::with_capacity(mask_width),
+            edge_yaw_rad: Vec::with_capacity(mask_width + 1),
+            regions: Vec::with_capacity(mask_width / 2 + 1),
+            ..Self::default()
+        }
+    }
+
+    /// Forget the previous target (a new flight).
+    pub fn reset(&mut self) {
+        self.prev_target_yaw_rad = None;
+    }
+
+    /// The target bearing chosen last time, rad; `None` after a blocked
+    /// step or a reset.
+    pub fn previous_target_yaw_rad(&self) -> Option<f64> {
+        self.prev_target_yaw_rad
+    }
+
+    /// Per mask column, the fraction of considered rows that are obstacle
+    /// (last call).
+    pub fn column_occupancy(&self) -> &[f32] {
+        &self.occupancy
+    }
+
+    /// Per mask column, blocked after clean-up (last call).
+    pub fn blocked_columns(&self) -> &[bool] {
+        &self.blocked
+    }
+
+    /// Free regions found last call, left to right (wide enough or not).
+    pub fn regions(&self) -> &[FreeRegion] {
+        &self.regions
+    }
+
+    /// Bearings of the mask column edges for this lens and mask width.
+    fn refresh_edges(&mut self, mask_width: usize, lens: &ThinLens) {
+        let f_px = lens.focal_length_px();
+        let [cx, _] = lens.principal_point();
+        let w = f64::from(lens.width_px);
+        let key = (mask_width, [f_px.to_bits(), cx.to_bits(), w.to_bits()]);
+        if self.edge_key == Some(key) {
+            return;
+        }
+        self.edge_yaw_rad.clear();
+        for j in 0..=mask_width {
+            let u = j as f64 * w / mask_width as f64;
+            self.edge_yaw_rad.push(((cx - u) / f_px).atan());
+        }
+        self.edge_key = Some(key);
+    }
+}
+
+/// Bearing `(yaw, pitch)` → sensor pixel, when it lies on the image.
+pub fn bearing_to_px(lens: &ThinLens, yaw_rad: f64, pitch_rad: f64) -> Option<[f32; 2]> {
+    let half_pi = std::f64::consts::FRAC_PI_2;
+    if yaw_rad.abs() >= half_pi || pitch_rad.abs() >= half_pi {
+        return None;
+    }
+    let f_px = lens.focal_length_px();
+    let [cx, cy] = lens.principal_point();
+    let u = cx - f_px * yaw_rad.tan();
+    let v = cy - f_px * pitch_rad.tan();
+    let inside = (0.0..f64::from(lens.width_px)).contains(&u)
+        && (0.0..f64::from(lens.height_px)).contains(&v);
+    inside.then_some([u as f32, v as f32])
+}
+
+/// Sensor pixel column `u` → bearing, rad (+ = left).
+pub fn column_to_yaw_rad(lens: &ThinLens, u: f64) -> f64 {
+    let [cx, _] = lens.principal_point();
+    ((cx - u) / lens.focal_length_px()).atan()
+}
+
+/// Finite value or 0 (bearings from the caller may be NaN).
+fn finite_or_zero(v: f64) -> f64 {
+    if v.is_finite() { v } else { 0.0 }
+}
+
+/// The shared policy: from an obstacle mask (1 = near obstacle, any
+/// resolution; column `j` of a `w`-wide mask covers sensor columns
+/// `[j·W/w, (j+1)·W/w)`), the goal bearing relative to the optical axis
+/// (+yaw = left, +pitch = up), the lens and the configuration, the command.
+///
+/// Steps: column occupancy over `rows_considered_frac` → blocked where ≥
+/// `column_occupancy_min` → fill interior free gaps narrower than
+/// `fill_gap_m` at Z_f → drop blocked runs narrower than
+/// `min_obstacle_width_m` at Z_f → free regions; a region is usable when a bearing
+/// inside it keeps `atan((robot_radius_m + clearance_margin_m)/Z_f)` from
+/// each obstacle edge (a free image border needs no clearance when
+/// `border_is_free`). Choice: the usable region nearest the goal bearing,
+/// plus `switch_penalty_rad` if it does not hold the previous target.
+/// Target: the goal bearing itself when clear (in particular when nothing
+/// is blocked); else `goal_weight`·(clear bearing nearest the goal) + (1 −
+/// `goal_weight`)·(centre of the region's visible clear bearings).
+/// Velocity: `[v_f, clamp(k_lat·v_f·tan(yaw)), clamp(k_z·v_f·tan(pitch))]`.
+/// No usable region (or an empty mask): `blocked`, the brake command.
+///
+/// `t_us` and `events_in_window` are left 0: the caller knows them.
+/// Allocation-free once `state` has seen this mask width.
+pub fn command_from_obstacle_mask(
+    mask: &Image<u8>,
+    goal_yaw_rad: f64,
+    goal_pitch_rad: f64,
+    lens: &ThinLens,
+    config: &PerceptionConfig,
+    state: &mut PolicyState,
+) -> Command {
+    let goal_yaw = finite_or_zero(goal_yaw_rad);
+    let goal_pitch = finite_or_zero(goal_pitch_rad);
+    let (mw, mh) = (mask.width, mask.height);
+    state.occupancy.clear();
+    state.blocked.clear();
+    state.regions.clear();
+    if mw == 0 || mh == 0 || mask.data.len() < mw * mh {
+        state.prev_target_yaw_rad = None;
+        return blocked_command(lens, config, state, goal_yaw);
+    }
+    state.refresh_edges(mw, lens);
+
+    // Column occupancy over the considered rows.
+    let [top, bottom] = config.rows_considered_frac;
+    let r0 = ((top * mh as f64).floor() as usize).min(mh - 1);
+    let r1 = ((bottom * mh as f64).ceil() as usize).clamp(r0 + 1, mh);
+    state.occupancy.resize(mw, 0.0);
+    for r in r0..r1 {
+        let row = &mask.data[r * mw..(r + 1) * mw];
+        for (o, &m) in state.occupancy.iter_mut().zip(row) {
+            *o += f32::from(u8::from(m != 0));
+        }
+    }
+    let rows = (r1 - r0) as f32;
+    let min_occ = config.column_occupancy_min as f32;
+    for o in state.occupancy.iter_mut() {
+        *o /= rows;
+    }
+    state
+        .blocked
+        .extend(state.occupancy.iter().map(|&o| o >= min_occ));
+
+    // Widths at Z_f in sensor pixels (at the image centre).
+    let f_px = lens.focal_length_px();
+    let zf = lens.focus_distance_m;
+    let col_px = f64::from(lens.width_px) / mw as f64;
+    let min_obstacle_px = f_px * config.min_obstacle_width_m / zf;
+    let fill_gap_px = f_px * config.fill_gap_m / zf;
+    // Closing first: fill narrow interior free gaps (the hole inside a
+    // trunk's outline), so that thin outline runs join into one obstacle...
+    set_runs(&mut state.blocked, false, |a, b| {
+        a > 0 && b < mw && ((b - a) as f64 * col_px) < fill_gap_px
+    });
+    // ...then opening: drop blocked runs still too narrow to be a trunk.
+    set_runs(&mut state.blocked, true, |a, b| {
+        ((b - a) as f64 * col_px) < min_obstacle_px
+    });
+
+    let target_yaw = if state.blocked.iter().all(|&b| !b) {
+        Some(goal_yaw)
+    } else {
+        choose_target(goal_yaw, config, state, zf)
+    };
+    match target_yaw {
+        Some(yaw) => {
+            state.prev_target_yaw_rad = Some(yaw);
+            Command {
+                t_us: 0,
+                target_px: bearing_to_px(lens, yaw, goal_pitch),
+                target_yaw_rad: yaw,
+                target_pitch_rad: goal_pitch,
+                velocity_body_mps: velocity(config, yaw, goal_pitch),
+                blocked: false,
+                events_in_window: 0,
+            }
+        }
+        None => {
+            state.prev_target_yaw_rad = None;
+            blocked_command(lens, config, state, goal_yaw)
+        }
+    }
+}
+
+/// Flip every run of `value` in `cols` for which `flip(start, end)` holds.
+fn set_runs(cols: &mut [bool], value: bool, flip: impl Fn(usize, usize) -> bool) {
+    let mut a = 0;
+    while a < cols.len() {
+        if cols[a] != value {
+            a += 1;
+            continue;
+        }
+        let b = cols[a..]
+            .iter()
+            .position(|&c| c != value)
+            .map_or(cols.len(), |k| a + k);
+        if flip(a, b) {
+            cols[a..b].iter_mut().for_each(|c| *c = !value);
+        }
+        a = b;
+    }
+}
+
+/// Build the free regions and pick the target bearing; `None` = blocked.
+fn choose_target(
+    goal_yaw: f64,
+    config: &PerceptionConfig,
+    state: &mut PolicyState,
+    zf: f64,
+) -> Option<f64> {
+    let mw = state.blocked.len();
+    let half_rad = ((config.robot_radius_m + config.clearance_margin_m) / zf).atan();
+    let fov_left = state.edge_yaw_rad.first().copied().unwrap_or(0.0);
+    let fov_right = state.edge_yaw_rad.last().copied().unwrap_or(0.0);
+    let mut a = 0;
+    while a < mw {
+        if state.blocked[a] {
+            a += 1;
+            continue;
+        }
+        let b = state.blocked[a..]
+            .iter()
+            .position(|&c| c)
+            .map_or(mw, |k| a + k);
+        let left = state.edge_yaw_rad.get(a).copied().unwrap_or(fov_left);
+        let right = state.edge_yaw_rad.get(b).copied().unwrap_or(fov_right);
+        let free_border = |at_border: bool| at_border && config.border_is_free;
+        state.regions.push(FreeRegion {
+            first_col: a,
+            end_col: b,
+            left_yaw_rad: left,
+            right_yaw_rad: right,
+            clear_left_yaw_rad: if free_border(a == 0) { f64::INFINITY } else { left - half_rad },
+            clear_right_yaw_rad: if free_border(b == mw) {
+                f64::NEG_INFINITY
+            } else {
+                right + half_rad
+            },
+        });
+        a = b;
+    }
+    let prev = state.prev_target_yaw_rad;
+    let cost = |r: &FreeRegion| {
+        let switch = match prev {
+            Some(p) if r.distance_rad(p) > 0.0 => config.switch_penalty_rad,
+            _ => 0.0,
+        };
+        r.distance_rad(goal_yaw) + switch
+    };
+    let best = state
+        .regions
+        .iter()
+        .filter(|r| r.wide_enough())
+        .fold(None::<(f64, &FreeRegion)>, |best, r| {
+            let c = cost(r);
+            match best {
+                Some((bc, _)) if bc <= c => best,
+                _ => Some((c, r)),
+            }
+        })
+        .map(|(_, r)| *r)?;
+    if best.distance_rad(goal_yaw) == 0.0 {
+        return Some(goal_yaw);
+    }
+    let aim = goal_yaw.clamp(best.clear_right_yaw_rad, best.clear_left_yaw_rad);
+    let vis_left = best.clear_left_yaw_rad.min(fov_left);
+    let vis_right = best.clear_right_yaw_rad.max(fov_right);
+    let centre = if vis_right <= vis_left {
+        0.5 * (vis_left + vis_right)
+    } else if best.first_col == 0 {
+        fov_left
+    } else {
+        fov_right
+    };
+    let w = config.goal_weight;
+    Some(w * aim + (1.0 - w) * centre)
+}
+
+fn velocity(config: &PerceptionConfig, yaw: f64, pitch: f64) -> [f64; 3] {
+    let v = config.forward_speed_mps;
+    let lat = config.max_lateral_speed_mps;
+    let vert = config.max_vertical_speed_mps;
+    let steer = |a: f64| a.clamp(-MAX_STEER_RAD, MAX_STEER_RAD).tan();
+    [
+        v,
+        (config.lateral_gain * v * steer(yaw)).clamp(-lat, lat),
+        (config.vertical_gain * v * steer(pitch)).clamp(-vert, vert),
+    ]
+}
+
+/// The brake: `blocked_forward_speed_mps` forward and
+/// `blocked_lateral_speed_mps` towards the side whose columns are less
+/// occupied (ties: the goal's side, then left).
+fn blocked_command(
+    lens: &ThinLens,
+    config: &PerceptionConfig,
+    state: &PolicyState,
+    goal_yaw: f64,
+) -> Command {
+    let n = state.occupancy.len();
+    let (left, right) = state.occupancy.split_at(n / 2);
+    let mean = |s: &[f32]| {
+        if s.is_empty() { 1.0 } else { s.iter().map(|&v| f64::from(v)).sum::<f64>() / s.len() as f64 }
+    };
+    let (l, r) = (mean(left), mean(right));
+    let go_left = if l != r { l < r } else { goal_yaw >= 0.0 };
+    let half_fov = 0.5 * lens.horizontal_fov_rad();
+    let side = if go_left { 1.0 } else { -1.0 };
+    Command {
+        t_us: 0,
+        target_px: None,
+        target_yaw_rad: side * half_fov,
+        target_pitch_rad: 0.0,
+        velocity_body_mps: [
+            config.blocked_forward_speed_mps,
+            side * config.blocked_lateral_speed_mps,
+            0.0,
+        ],
+        blocked: true,
+        events_in_window: 0,
+    }
+}

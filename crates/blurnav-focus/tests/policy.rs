@@ -1,0 +1,203 @@
+//! The shared free-space policy, on hand-made masks and through the whole
+//! defocus pipeline.
+
+mod common;
+
+use blurnav_core::{Image, ThinLens};
+use blurnav_focus::{
+    Command, Perception, PerceptionConfig, PolicyState, column_to_yaw_rad,
+    command_from_obstacle_mask,
+};
+use common::{Band, synthetic_window};
+
+/// A mask `w × h` with the sensor columns `[u0, u1)` blocked in every row.
+fn band_mask(w: usize, h: usize, bands: &[(f64, f64)]) -> Image<u8> {
+    let mut m = Image::new(w, h, 0u8);
+    for y in 0..h {
+        for x in 0..w {
+            let u = (x as f64 + 0.5) * 640.0 / w as f64;
+            if bands.iter().any(|&(u0, u1)| (u0..u1).contains(&u)) {
+                *m.at_mut(x, y) = 1;
+            }
+        }
+    }
+    m
+}
+
+fn policy(mask: &Image<u8>, goal_yaw: f64, config: &PerceptionConfig) -> Command {
+    let lens = ThinLens::default();
+    command_from_obstacle_mask(mask, goal_yaw, 0.0, &lens, config, &mut PolicyState::new())
+}
+
+fn assert_finite(c: &Command) {
+    assert!(c.target_yaw_rad.is_finite() && c.target_pitch_rad.is_finite(), "{c:?}");
+    assert!(c.velocity_body_mps.iter().all(|v| v.is_finite()), "{c:?}");
+}
+
+/// Half the angle the robot plus margin subtends at Z_f (defaults).
+fn half_width_rad() -> f64 {
+    (0.3f64 / 1.5).atan()
+}
+
+#[test]
+fn all_clear_gives_the_goal_bearing() {
+    let config = PerceptionConfig::default();
+    let clear = Image::new(80, 60, 0u8);
+    for goal in [0.0, 0.2, -0.4, 1.0, -2.5] {
+        let c = policy(&clear, goal, &config);
+        assert!(!c.blocked);
+        assert_eq!(c.target_yaw_rad, goal);
+        let lateral = (1.5 * goal.clamp(-1.4, 1.4).tan()).clamp(-1.0, 1.0);
+        assert_eq!(c.velocity_body_mps, [1.5, lateral, 0.0]);
+        assert_eq!(c.target_px.is_some(), goal.abs() < 0.47, "{goal}: {c:?}");
+    }
+    let c = policy(&clear, 0.0, &config);
+    assert_eq!(c.target_px, Some([320.0, 240.0]));
+}
+
+#[test]
+fn all_blocked_gives_a_defined_brake() {
+    let full = Image::new(80, 60, 1u8);
+    let c = policy(&full, 0.1, &PerceptionConfig::default());
+    assert!(c.blocked);
+    assert_finite(&c);
+    assert_eq!(c.velocity_body_mps, [0.0, 0.0, 0.0]);
+    assert_eq!(c.target_px, None);
+    // With an escape speed it strafes towards the goal's side (occupancy is symmetric).
+    let config = PerceptionConfig { blocked_lateral_speed_mps: 0.5, ..Default::default() };
+    assert_eq!(policy(&full, 0.1, &config).velocity_body_mps, [0.0, 0.5, 0.0]);
+    assert_eq!(policy(&full, -0.1, &config).velocity_body_mps, [0.0, -0.5, 0.0]);
+    // NaN goal and an empty mask: still defined.
+    let c = policy(&full, f64::NAN, &config);
+    assert_finite(&c);
+    let c = policy(&Image::new(0, 0, 0u8), 0.0, &config);
+    assert!(c.blocked);
+    assert_finite(&c);
+    // Two trunks leaving only a gap narrower than the robot: blocked too.
+    let c = policy(&band_mask(80, 60, &[(0.0, 250.0), (390.0, 640.0)]), 0.0, &PerceptionConfig {
+        fill_gap_m: 0.0,
+        ..Default::default()
+    });
+    assert!(c.blocked, "a 140 px gap is narrower than the robot's 249 px: {c:?}");
+}
+
+#[test]
+fn sharp_band_gives_target_on_the_clear_side() {
+    let lens = ThinLens::default();
+    let config = PerceptionConfig::default();
+    // A near trunk left of centre, goal ahead: go right of it, with clearance.
+    let events = synthetic_window(1, 640, 480, &[Band { x0: 200, x1: 300, density: 0.2 }], 0.001, 0, 1000);
+    let mut p = Perception::new(&lens, &config).unwrap();
+    let c = p.process_window(events.as_slice(), 0, 1000).unwrap();
+    assert!(!c.blocked);
+    assert_eq!(c.events_in_window, events.len());
+    let band_right_edge = column_to_yaw_rad(&lens, 300.0);
+    assert!(c.target_yaw_rad < band_right_edge - half_width_rad(), "{c:?}");
+    assert!(c.velocity_body_mps[1] < 0.0, "right is negative y: {c:?}");
+    let [u, _] = c.target_px.unwrap();
+    assert!(u > 300.0 + 100.0, "{c:?}");
+    // The mask marks the band and little else.
+    let mask = p.obstacle_mask();
+    let at = |u: usize| mask.data.iter().skip(u / 8).step_by(80).filter(|&&m| m != 0).count();
+    assert!(at(250) > 50 && at(500) == 0 && at(100) == 0, "{} {} {}", at(250), at(500), at(100));
+
+    // A trunk dead ahead: the side follows the goal bearing.
+    let events = synthetic_window(2, 640, 480, &[Band { x0: 270, x1: 370, density: 0.2 }], 0.001, 0, 1000);
+    for goal in [0.3, -0.3] {
+        let mut p = Perception::new(&lens, &config).unwrap();
+        p.set_goal_bearing(goal, 0.0);
+        let c = p.process_window(events.as_slice(), 0, 1000).unwrap();
+        assert!(!c.blocked);
+        assert!(c.target_yaw_rad * goal > 0.0, "goal {goal}: {c:?}");
+        assert!(c.target_yaw_rad.abs() > column_to_yaw_rad(&lens, 270.0), "{c:?}");
+    }
+    // The trunk far off to the side does not disturb a clear goal bearing.
+    let events = synthetic_window(3, 640, 480, &[Band { x0: 0, x1: 90, density: 0.2 }], 0.001, 0, 1000);
+    let mut p = Perception::new(&lens, &config).unwrap();
+    let c = p.process_window(events.as_slice(), 0, 1000).unwrap();
+    assert_eq!(c.target_yaw_rad, 0.0, "{c:?}");
+}
+
+#[test]
+fn noise_alone_is_not_an_obstacle() {
+    let lens = ThinLens::default();
+    let mut p = Perception::new(&lens, &PerceptionConfig::default()).unwrap();
+    p.set_goal_bearing(0.1, 0.0);
+    for seed in 0..3 {
+        // 0.2 % of the pixels per ms: ~2 Hz per pixel of noise.
+        let events = synthetic_window(10 + seed, 640, 480, &[], 0.002, 0, 1000);
+        let c = p.process_window(events.as_slice(), 0, 1000).unwrap();
+        assert!(!c.blocked);
+        assert_eq!(c.target_yaw_rad, 0.1, "{c:?}");
+        assert_eq!(p.obstacle_mask().data.iter().filter(|&&m| m != 0).count(), 0);
+    }
+}
+
+#[test]
+fn hole_inside_a_trunk_outline_is_filled() {
+    // A 0.4 m trunk 0.8 m dead ahead spans 311 px; flying at it, only its
+    // outline fires (focus of expansion). Without filling, the hole looks
+    // like a free region wide enough for the robot and the goal bearing
+    // (straight ahead) lies in it: the policy would fly into the trunk.
+    let half = 0.2 * 622.222 / 0.8;
+    let (u0, u1) = (320.0 - half, 320.0 + half);
+    let mask = band_mask(80, 60, &[(u0, u0 + 16.0), (u1 - 16.0, u1)]);
+    let unfilled = policy(&mask, 0.0, &PerceptionConfig { fill_gap_m: 0.0, ..Default::default() });
+    assert_eq!(unfilled.target_yaw_rad, 0.0, "the trap: {unfilled:?}");
+    let c = policy(&mask, 0.0, &PerceptionConfig::default());
+    assert!(!c.blocked);
+    let lens = ThinLens::default();
+    assert!(c.target_yaw_rad.abs() > column_to_yaw_rad(&lens, u0), "{c:?}");
+}
+
+#[test]
+fn speckle_and_floor_rows_are_ignored() {
+    let config = PerceptionConfig::default();
+    // One 8 px column: narrower than min_obstacle_width_m at Z_f (20.7 px).
+    let c = policy(&band_mask(80, 60, &[(320.0, 328.0)]), 0.0, &config);
+    assert_eq!(c.target_yaw_rad, 0.0, "{c:?}");
+    // Obstacle only in the bottom 15 % of the rows (the floor): below
+    // column_occupancy_min.
+    let mut m = Image::new(80, 60, 0u8);
+    for y in 51..60 {
+        m.row_mut(y).fill(1);
+    }
+    let c = policy(&m, 0.0, &config);
+    assert_eq!(c.target_yaw_rad, 0.0, "{c:?}");
+    assert!(!c.blocked);
+}
+
+#[test]
+fn policy_is_resolution_agnostic() {
+    let config = PerceptionConfig::default();
+    let coarse = band_mask(80, 60, &[(160.0, 320.0)]);
+    let full = band_mask(640, 480, &[(160.0, 320.0)]);
+    let a = policy(&coarse, 0.05, &config);
+    let b = policy(&full, 0.05, &config);
+    assert!((a.target_yaw_rad - b.target_yaw_rad).abs() < 1e-12, "{a:?} vs {b:?}");
+    assert!(a.target_yaw_rad < column_to_yaw_rad(&ThinLens::default(), 320.0));
+}
+
+#[test]
+fn hysteresis_keeps_the_chosen_side() {
+    let lens = ThinLens::default();
+    let config = PerceptionConfig::default();
+    let mut state = PolicyState::new();
+    // Dead ahead, symmetric: the tie goes left.
+    let centred = band_mask(80, 60, &[(240.0, 400.0)]);
+    let first = command_from_obstacle_mask(&centred, 0.0, 0.0, &lens, &config, &mut state);
+    assert!(first.target_yaw_rad > 0.0, "{first:?}");
+    // The trunk drifts 8 px left: the right side is now slightly nearer the
+    // goal, by less than the switch penalty: stay left.
+    let drifted = band_mask(80, 60, &[(232.0, 392.0)]);
+    let second = command_from_obstacle_mask(&drifted, 0.0, 0.0, &lens, &config, &mut state);
+    assert!(second.target_yaw_rad > 0.0, "{second:?}");
+    // Without hysteresis it flips.
+    let no_penalty = PerceptionConfig { switch_penalty_rad: 0.0, ..config.clone() };
+    let mut state = PolicyState::new();
+    command_from_obstacle_mask(&centred, 0.0, 0.0, &lens, &no_penalty, &mut state);
+    let flipped = command_from_obstacle_mask(&drifted, 0.0, 0.0, &lens, &no_penalty, &mut state);
+    assert!(flipped.target_yaw_rad < 0.0, "{flipped:?}");
+    assert_eq!(state.regions().len(), 2);
+    assert!(state.blocked_columns()[39] && !state.blocked_columns()[0]);
+}

@@ -1,0 +1,88 @@
+//! The streaming writer: a format's encoder behind one batch interface.
+
+use std::io::{Seek, Write};
+use std::path::{Path, PathBuf};
+
+use blurnav_core::EventBuffer;
+
+use crate::error::FResult;
+use crate::{Format, IoError, Metadata};
+
+/// A byte sink an encoder can write and seek (to patch a header's count).
+pub trait Sink: Write + Seek + Send {}
+impl<T: Write + Seek + Send> Sink for T {}
+
+/// One format's encoder: writes the header on creation, events batch by
+/// batch, and patches counts or indexes on `finish`.
+pub(crate) trait Encoder: Send {
+    fn write(&mut self, events: &EventBuffer) -> FResult<()>;
+    fn finish(&mut self) -> FResult<()>;
+}
+
+/// A streaming writer of one recording. Call [`finish`](Self::finish): a
+/// writer dropped without it leaves a file whose trailer (npy count, AEDAT4
+/// data table, buffered bytes) may be missing.
+pub struct EventWriter {
+    path: PathBuf,
+    format: Format,
+    encoder: Box<dyn Encoder>,
+    failed: bool,
+}
+
+impl std::fmt::Debug for EventWriter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("EventWriter")
+            .field("path", &self.path)
+            .field("format", &self.format)
+            .finish_non_exhaustive()
+    }
+}
+
+impl EventWriter {
+    /// Encode into any sink; `name` is used in error messages only.
+    pub fn to_sink(
+        sink: Box<dyn Sink>,
+        format: Format,
+        meta: &Metadata,
+        name: &Path,
+    ) -> Result<EventWriter, IoError> {
+        let encoder = crate::encoder_for(format, sink, meta).map_err(|f| f.at(name))?;
+        Ok(EventWriter { path: name.to_path_buf(), format, encoder, failed: false })
+    }
+
+    pub(crate) fn from_encoder(encoder: Box<dyn Encoder>, format: Format, name: &Path) -> Self {
+        EventWriter { path: name.to_path_buf(), format, encoder, failed: false }
+    }
+
+    /// The format being written.
+    pub fn format(&self) -> Format {
+        self.format
+    }
+
+    /// Append a batch of events.
+    pub fn write_batch(&mut self, events: &EventBuffer) -> Result<(), IoError> {
+        if self.failed {
+            return Err(IoError::Unsupported {
+                path: self.path.clone(),
+                format: self.format,
+                reason: "an earlier write failed; the file is incomplete".into(),
+            });
+        }
+        self.encoder.write(events).map_err(|f| {
+            self.failed = true;
+            f.at(&self.path)
+        })
+    }
+
+    /// Write the trailer, patch the header and flush.
+    pub fn finish(mut self) -> Result<(), IoError> {
+        self.encoder.finish().map_err(|f| f.at(&self.path))
+    }
+}
+
+/// A buffered file sink of the right size for the encoders.
+pub(crate) fn file_sink(path: &Path) -> Result<Box<dyn Sink>, IoError> {
+    let file = std::fs::File::create(path)
+        .map_err(|source| IoError::Io { path: path.to_path_buf(), source })?;
+    Ok(Box::new(std::io::BufWriter::with_capacity(1 << 18, file)))
+}

@@ -1,0 +1,292 @@
+//! Baked, mip-mapped surface textures.
+//!
+//! Every material becomes a tiling image pyramid: procedural patterns are
+//! synthesised as sums of sinusoids with integer frequencies per tile (so
+//! they tile seamlessly and are band-limited to a quarter of the texel
+//! Nyquist frequency), image files are decoded from PNG. Lookups are
+//! trilinear with the level chosen from the pixel footprint, so a texture
+//! never holds more detail than the pixel grid can carry: the analytic
+//! prefilter that keeps a moving camera from seeing shimmer.
+
+use std::f64::consts::TAU;
+use std::io::BufReader;
+use std::path::Path;
+
+use blurnav_core::Image;
+use blurnav_scene::{Material, Pattern, Scene, Texture};
+
+use crate::RenderError;
+
+/// Texels per side of a procedural tile.
+const PROCEDURAL_SIZE: usize = 256;
+
+/// A tiling texture as a mip pyramid of albedo values.
+#[derive(Debug, Clone)]
+pub(crate) struct MipTexture {
+    levels: Vec<Image<f32>>,
+    /// Texels per metre at level 0, `[along, up]`.
+    pub texels_per_m: [f64; 2],
+    /// Tile size in metres `[along, up]`.
+    pub tile_m: [f64; 2],
+}
+
+impl MipTexture {
+    fn from_base(base: Image<f32>, tile_m: [f64; 2]) -> Self {
+        let texels_per_m = [base.width as f64 / tile_m[0], base.height as f64 / tile_m[1]];
+        let mut levels = vec![base];
+        while let Some(last) = levels.last() {
+            if last.width == 1 && last.height == 1 {
+                break;
+            }
+            let (w, h) = ((last.width / 2).max(1), (last.height / 2).max(1));
+            let mut next = Image::new(w, h, 0.0f32);
+            for y in 0..h {
+                for x in 0..w {
+                    let (x0, y0) = ((2 * x) % last.width, (2 * y) % last.height);
+                    let (x1, y1) = ((2 * x + 1) % last.width, (2 * y + 1) % last.height);
+                    let s = last.data[y0 * last.width + x0]
+                        + last.data[y0 * last.width + x1]
+                        + last.data[y1 * last.width + x0]
+                        + last.data[y1 * last.width + x1];
+                    next.data[y * w + x] = 0.25 * s;
+                }
+            }
+            levels.push(next);
+        }
+        Self {
+            levels,
+            texels_per_m,
+            tile_m,
+        }
+    }
+
+    fn uniform(albedo: f64) -> Self {
+        Self::from_base(Image::new(1, 1, albedo as f32), [1.0, 1.0])
+    }
+
+    fn procedural(albedo: f64, pattern: Pattern, tile_m: [f64; 2], contrast: f64, seed: u64) -> Self {
+        let n = PROCEDURAL_SIZE;
+        // (frequency range in cycles per tile along, up) and component count.
+        let (along, up, count): ((f64, f64), (f64, f64), u64) = match pattern {
+            Pattern::Bark => ((2.0, 48.0), (0.0, 6.0), 40),
+            Pattern::Ground => ((1.0, 48.0), (1.0, 48.0), 48),
+            Pattern::Wall => ((1.0, 8.0), (1.0, 8.0), 16),
+        };
+        let mut comps = Vec::with_capacity(count as usize);
+        for i in 0..count {
+            let r = |k: u64| unit(hash3(seed, i, k));
+            // Log-uniform frequency magnitudes give a 1/f-like look.
+            let ka = (along.0.max(0.5_f64).ln() + r(0) * (along.1 / along.0.max(0.5_f64)).ln()).exp();
+            let ku = if up.1 <= 0.0 {
+                0.0
+            } else {
+                (up.0.max(0.5_f64).ln() + r(1) * (up.1 / up.0.max(0.5_f64)).ln()).exp()
+            };
+            let sa = if r(2) < 0.5 { -1.0 } else { 1.0 };
+            let (fa, fu) = ((ka.round() * sa), ku.round());
+            let mag = fa.hypot(fu).max(1.0);
+            comps.push((fa, fu, 1.0 / mag, r(3) * TAU));
+        }
+        let mut raw = vec![0.0f64; n * n];
+        for &(fa, fu, amp, phase) in &comps {
+            // Separable evaluation: cos(a + b) = cos a cos b − sin a sin b.
+            let cx: Vec<(f64, f64)> = (0..n).map(|x| (TAU * fa * x as f64 / n as f64 + phase).sin_cos()).collect();
+            let cy: Vec<(f64, f64)> = (0..n).map(|y| (TAU * fu * y as f64 / n as f64).sin_cos()).collect();
+            for (y, &(sy, cyy)) in cy.iter().enumerate() {
+                let row = &mut raw[y * n..(y + 1) * n];
+                for (v, &(sx, cxx)) in row.iter_mut().zip(&cx) {
+                    *v += amp * (cxx * cyy - sx * sy);
+                }
+            }
+        }
+        let mean = raw.iter().sum::<f64>() / raw.len() as f64;
+        let var = raw.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / raw.len() as f64;
+        let scale = if var > 0.0 { contrast / (3.0 * var.sqrt()) } else { 0.0 };
+        let data = raw
+            .iter()
+            .map(|v| (albedo * (1.0 + scale * (v - mean)).max(0.02)) as f32)
+            .collect();
+        let base = Image { width: n, height: n, data };
+        Self::from_base(base, tile_m)
+    }
+
+    fn from_png(albedo: f64, path: &Path, tile_m: [f64; 2]) -> Result<Self, RenderError> {
+        let file = std::fs::File::open(path).map_err(|source| RenderError::TextureIo {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let decode_err = |e: png::DecodingError| RenderError::TextureDecode {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        };
+        let mut decoder = png::Decoder::new(BufReader::new(file));
+        decoder.set_transformations(png::Transformations::normalize_to_color8());
+        let mut reader = decoder.read_info().map_err(decode_err)?;
+        let size = reader.output_buffer_size().ok_or_else(|| RenderError::TextureDecode {
+            path: path.to_path_buf(),
+            message: "image too large".into(),
+        })?;
+        let mut buf = vec![0u8; size];
+        let info = reader.next_frame(&mut buf).map_err(decode_err)?;
+        let (w, h) = (info.width as usize, info.height as usize);
+        let channels = match info.color_type {
+            png::ColorType::Grayscale => 1,
+            png::ColorType::GrayscaleAlpha => 2,
+            png::ColorType::Rgb => 3,
+            png::ColorType::Rgba => 4,
+            png::ColorType::Indexed => {
+                return Err(RenderError::TextureDecode {
+                    path: path.to_path_buf(),
+                    message: "indexed colour was not expanded".into(),
+                });
+            }
+        };
+        if w == 0 || h == 0 {
+            return Err(RenderError::TextureDecode {
+                path: path.to_path_buf(),
+                message: format!("empty image {w}×{h}"),
+            });
+        }
+        let srgb = |b: u8| {
+            let c = b as f64 / 255.0;
+            if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
+        };
+        let mut lin = Vec::with_capacity(w * h);
+        for y in 0..h {
+            let row = &buf[y * info.line_size..y * info.line_size + w * channels];
+            for px in row.chunks_exact(channels) {
+                let l = match channels {
+                    1 | 2 => srgb(px[0]),
+                    _ => 0.2126 * srgb(px[0]) + 0.7152 * srgb(px[1]) + 0.0722 * srgb(px[2]),
+                };
+                lin.push(l);
+            }
+        }
+        let mean = lin.iter().sum::<f64>() / lin.len() as f64;
+        let k = if mean > 0.0 { albedo / mean } else { 0.0 };
+        let data = lin.iter().map(|v| ((v * k).min(1.0)) as f32).collect();
+        Ok(Self::from_base(Image { width: w, height: h, data }, tile_m))
+    }
+
+    /// Trilinear lookup at surface coordinates `(u_m, v_m)` (metres), mip
+    /// level `lod` (0 = finest; fractional blends two levels).
+    #[inline]
+    pub fn sample(&self, u_m: f64, v_m: f64, lod: f64) -> f32 {
+        let max_level = (self.levels.len() - 1) as f64;
+        let lod = lod.clamp(0.0, max_level);
+        let l0 = lod as usize; // lod ≥ 0: truncation is floor
+        let frac = (lod - l0 as f64) as f32;
+        let a = self.bilinear(l0, u_m, v_m);
+        if frac > 0.0 {
+            let b = self.bilinear(l0 + 1, u_m, v_m);
+            a + frac * (b - a)
+        } else {
+            a
+        }
+    }
+
+    #[inline]
+    fn bilinear(&self, level: usize, u_m: f64, v_m: f64) -> f32 {
+        let Some(img) = self.levels.get(level) else {
+            return 0.0;
+        };
+        let (w, h) = (img.width, img.height);
+        let x = u_m * self.texels_per_m[0] * (w as f64 / self.levels[0].width as f64) - 0.5;
+        let y = v_m * self.texels_per_m[1] * (h as f64 / self.levels[0].height as f64) - 0.5;
+        let (xi, yi) = (floor_i64(x), floor_i64(y));
+        let (fx, fy) = ((x - xi as f64) as f32, (y - yi as f64) as f32);
+        let x0 = wrap(xi, w);
+        let y0 = wrap(yi, h);
+        let x1 = if x0 + 1 == w { 0 } else { x0 + 1 };
+        let y1 = if y0 + 1 == h { 0 } else { y0 + 1 };
+        let d = &img.data;
+        let (a, b) = (d[y0 * w + x0], d[y0 * w + x1]);
+        let (c, e) = (d[y1 * w + x0], d[y1 * w + x1]);
+        let top = a + fx * (b - a);
+        let bottom = c + fx * (e - c);
+        top + fy * (bottom - top)
+    }
+}
+
+/// `floor` as an integer without a libm call (the baseline x86-64 target
+/// has no SSE4.1 `roundsd`).
+#[inline]
+pub(crate) fn floor_i64(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) > x { t - 1 } else { t }
+}
+
+/// `i mod n` into `0..n`; a mask for the usual power-of-two sizes.
+#[inline]
+fn wrap(i: i64, n: usize) -> usize {
+    if n.is_power_of_two() {
+        (i & (n as i64 - 1)) as usize
+    } else {
+        i.rem_euclid(n as i64) as usize
+    }
+}
+
+/// A continuous, monotone approximation of `log2(x)` for x > 0: exponent
+/// plus the mantissa's linear interpolation (error < 0.09 of a mip level,
+/// which only shifts the blend between two levels, never breaks continuity).
+#[inline]
+pub(crate) fn log2_approx(x: f64) -> f64 {
+    let bits = x.to_bits();
+    let exp = ((bits >> 52) & 0x7ff) as i64 - 1023;
+    let mant = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
+    exp as f64 + (mant - 1.0)
+}
+
+/// The baked textures of one scene's materials, rebuilt only when the
+/// materials change.
+#[derive(Debug, Default)]
+pub(crate) struct TextureCache {
+    key: Option<(Vec<Material>, Option<std::path::PathBuf>)>,
+    pub textures: Vec<MipTexture>,
+}
+
+impl TextureCache {
+    pub fn prepare(&mut self, scene: &Scene) -> Result<(), RenderError> {
+        if let Some((mats, dir)) = &self.key {
+            if *mats == scene.materials && *dir == scene.base_dir {
+                return Ok(());
+            }
+        }
+        let mut textures = Vec::with_capacity(scene.materials.len());
+        for m in &scene.materials {
+            textures.push(match &m.texture {
+                Texture::Uniform => MipTexture::uniform(m.albedo),
+                Texture::Procedural {
+                    pattern,
+                    tile_size_m,
+                    contrast,
+                    seed,
+                } => MipTexture::procedural(m.albedo, *pattern, *tile_size_m, *contrast, *seed),
+                Texture::Image { path, tile_size_m } => {
+                    MipTexture::from_png(m.albedo, &scene.resolve_path(path), *tile_size_m)?
+                }
+            });
+        }
+        self.textures = textures;
+        self.key = Some((scene.materials.clone(), scene.base_dir.clone()));
+        Ok(())
+    }
+}
+
+/// SplitMix64-style counter hash: independent streams from (seed, a, b).
+#[inline]
+pub(crate) fn hash3(seed: u64, a: u64, b: u64) -> u64 {
+    let mut z = seed
+        .wrapping_add(a.wrapping_mul(0x9E37_79B9_7F4A_7C15))
+        .wrapping_add(b.wrapping_mul(0xD1B5_4A32_D192_ED03))
+        .wrapping_add(0x2545_F491_4F6C_DD1D);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Uniform in [0, 1) from a hash.
+#[inline]
+pub(crate) fn unit(h: u64) -> f64 {
+    (h >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}

@@ -1,0 +1,285 @@
+//! Ray–scene intersection and shading, shared by every mode.
+//!
+//! Rays are written `o + t·d` with `d` scaled so that its component along
+//! the camera's optical axis is 1: then `t` *is* the z-depth.
+
+use blurnav_core::DVec3;
+use blurnav_scene::{Floor, Scene};
+
+use crate::texture::{MipTexture, log2_approx};
+
+/// Which surface a ray hit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Surface {
+    Trunk(usize),
+    /// Wall with outward axis: 0 = x min, 1 = x max, 2 = y min, 3 = y max.
+    Wall(u8),
+    Floor,
+    Ceiling,
+}
+
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct TrunkGeom {
+    pub c: [f64; 2],
+    pub r: f64,
+    pub material: usize,
+    pub offset: [f64; 2],
+    /// Metres of texture per radian of arc: chosen so a whole number of
+    /// tiles wraps the trunk (no seam).
+    pub u_per_rad: f64,
+}
+
+/// The scene flattened for the inner loops; rebuilt each frame into reused
+/// buffers.
+#[derive(Debug, Default)]
+pub(crate) struct SceneGeom {
+    pub trunks: Vec<TrunkGeom>,
+    pub min: [f64; 2],
+    pub max: [f64; 2],
+    pub ceiling: Option<f64>,
+    pub floor: Option<Floor>,
+    pub floor_amp: f64,
+    pub floor_material: usize,
+    pub wall_material: usize,
+    pub ceiling_material: usize,
+    pub sun: DVec3,
+    pub ambient: f64,
+    pub sun_intensity: f64,
+}
+
+impl SceneGeom {
+    pub fn rebuild(&mut self, scene: &Scene, textures: &[MipTexture]) {
+        self.trunks.clear();
+        for t in &scene.trunks {
+            let tile = textures.get(t.material).map_or(1.0, |m| m.tile_m[0]);
+            let circumference = std::f64::consts::TAU * t.radius_m;
+            let tiles = (circumference / tile).round().max(1.0);
+            self.trunks.push(TrunkGeom {
+                c: t.center_xy_m,
+                r: t.radius_m,
+                material: t.material,
+                offset: t.texture_offset_m,
+                u_per_rad: tiles * tile / std::f64::consts::TAU,
+            });
+        }
+        self.min = scene.room.min_xy_m;
+        self.max = scene.room.max_xy_m;
+        self.ceiling = scene.room.ceiling_m;
+        self.floor_amp = scene.floor.bump_amplitude_m;
+        self.floor = Some(scene.floor.clone());
+        self.floor_material = scene.floor.material;
+        self.wall_material = scene.wall_material;
+        self.ceiling_material = scene.ceiling_material;
+        let s = scene.lighting.sun_direction;
+        self.sun = DVec3::new(s[0], s[1], s[2]).normalize_or_zero();
+        self.ambient = scene.lighting.ambient;
+        self.sun_intensity = scene.lighting.sun_intensity;
+    }
+
+    /// Nearest trunk or wall along the horizontal projection of the ray
+    /// (trunks and walls are vertical, so this does not depend on `d.z`).
+    #[inline]
+    pub fn cast_vertical(&self, o: DVec3, d: DVec3) -> (f64, Surface) {
+        let (mut t, mut s) = self.cast_walls(o, d);
+        let a = d.x * d.x + d.y * d.y;
+        if a <= 0.0 {
+            return (t, s);
+        }
+        for (i, tr) in self.trunks.iter().enumerate() {
+            let (ox, oy) = (o.x - tr.c[0], o.y - tr.c[1]);
+            let b = ox * d.x + oy * d.y;
+            if b >= 0.0 {
+                continue; // moving away from the axis
+            }
+            let c = ox * ox + oy * oy - tr.r * tr.r;
+            let disc = b * b - a * c;
+            if disc <= 0.0 {
+                continue;
+            }
+            let ti = (-b - disc.sqrt()) / a;
+            if ti > 0.0 && ti < t {
+                t = ti;
+                s = Surface::Trunk(i);
+            }
+        }
+        (t, s)
+    }
+
+    #[inline]
+    fn cast_walls(&self, o: DVec3, d: DVec3) -> (f64, Surface) {
+        let (tx, sx) = if d.x > 0.0 {
+            ((self.max[0] - o.x) / d.x, Surface::Wall(1))
+        } else if d.x < 0.0 {
+            ((self.min[0] - o.x) / d.x, Surface::Wall(0))
+        } else {
+            (f64::INFINITY, Surface::Wall(0))
+        };
+        let (ty, sy) = if d.y > 0.0 {
+            ((self.max[1] - o.y) / d.y, Surface::Wall(3))
+        } else if d.y < 0.0 {
+            ((self.min[1] - o.y) / d.y, Surface::Wall(2))
+        } else {
+            (f64::INFINITY, Surface::Wall(2))
+        };
+        if tx <= ty { (tx, sx) } else { (ty, sy) }
+    }
+
+    /// First hit of the full 3-D ray given the vertical-surface hit
+    /// `(t_v, s_v)` from [`Self::cast_vertical`].
+    #[inline]
+    pub fn resolve(&self, o: DVec3, d: DVec3, t_v: f64, s_v: Surface) -> (f64, Surface) {
+        if d.z > 0.0 {
+            if let Some(c) = self.ceiling {
+                let tc = (c - o.z) / d.z;
+                if tc < t_v {
+                    return (tc, Surface::Ceiling);
+                }
+            }
+        } else if d.z < 0.0 {
+            // The floor lies below z = amplitude, so it cannot be hit before that plane.
+            let t_top = (o.z - self.floor_amp) / -d.z;
+            if t_top < t_v {
+                if let Some(tf) = self.floor_hit(o, d, t_v) {
+                    return (tf, Surface::Floor);
+                }
+            }
+        }
+        (t_v, s_v)
+    }
+
+    /// Intersection with the height field, searched in the slab between
+    /// `z = +a` and `z = −a`: safeguarded Newton (bisection fallback) on
+    /// `g(t) = o.z + t·d.z − h(o + t·d)`, which is positive above the floor.
+    fn floor_hit(&self, o: DVec3, d: DVec3, t_max: f64) -> Option<f64> {
+        let floor = self.floor.as_ref()?;
+        let a = self.floor_amp;
+        if a == 0.0 {
+            let t = o.z / -d.z;
+            return (t < t_max).then_some(t);
+        }
+        let mut lo = ((o.z - a) / -d.z).max(0.0);
+        let mut hi = (o.z + a) / -d.z;
+        let g = |t: f64| {
+            let (h, gx, gy) = floor.height_and_gradient(o.x + t * d.x, o.y + t * d.y);
+            (o.z + t * d.z - h, d.z - gx * d.x - gy * d.y)
+        };
+        let mut t = (o.z / -d.z).clamp(lo, hi);
+        for _ in 0..12 {
+            let (gt, dg) = g(t);
+            if gt.abs() < 1e-6 {
+                break;
+            }
+            if gt > 0.0 { lo = t } else { hi = t }
+            let newton = t - gt / dg;
+            t = if dg < 0.0 && newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
+        }
+        (t < t_max).then_some(t)
+    }
+
+    /// Hit point, shading normal, texture coordinates and tangents.
+    #[inline]
+    pub fn surface_frame(&self, p: DVec3, s: Surface) -> SurfaceFrame {
+        match s {
+            Surface::Trunk(i) => {
+                let tr = &self.trunks[i];
+                let (nx, ny) = ((p.x - tr.c[0]) / tr.r, (p.y - tr.c[1]) / tr.r);
+                let phi = ny.atan2(nx);
+                SurfaceFrame {
+                    n: DVec3::new(nx, ny, 0.0),
+                    uv: [phi * tr.u_per_rad + tr.offset[0], p.z + tr.offset[1]],
+                    tu: DVec3::new(-ny, nx, 0.0) * (tr.u_per_rad / tr.r),
+                    tv: DVec3::Z,
+                    material: tr.material,
+                }
+            }
+            Surface::Wall(k) => {
+                let (n, uv, tu) = match k {
+                    0 => (DVec3::X, [p.y, p.z], DVec3::Y),
+                    1 => (DVec3::NEG_X, [p.y, p.z], DVec3::Y),
+                    2 => (DVec3::Y, [p.x, p.z], DVec3::X),
+                    _ => (DVec3::NEG_Y, [p.x, p.z], DVec3::X),
+                };
+                SurfaceFrame { n, uv, tu, tv: DVec3::Z, material: self.wall_material }
+            }
+            Surface::Floor => {
+                let n = match &self.floor {
+                    Some(f) if self.floor_amp > 0.0 => {
+                        let (_, gx, gy) = f.height_and_gradient(p.x, p.y);
+                        DVec3::new(-gx, -gy, 1.0).normalize()
+                    }
+                    _ => DVec3::Z,
+                };
+                SurfaceFrame {
+                    n,
+                    uv: [p.x, p.y],
+                    tu: DVec3::X,
+                    tv: DVec3::Y,
+                    material: self.floor_material,
+                }
+            }
+            Surface::Ceiling => SurfaceFrame {
+                n: DVec3::NEG_Z,
+                uv: [p.x, p.y],
+                tu: DVec3::X,
+                tv: DVec3::Y,
+                material: self.ceiling_material,
+            },
+        }
+    }
+
+    /// Radiance leaving the surface, relative units (albedo × irradiance).
+    #[inline]
+    pub fn irradiance(&self, n: DVec3) -> f64 {
+        self.ambient + self.sun_intensity * n.dot(self.sun).max(0.0)
+    }
+}
+
+/// Local surface description at a hit.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SurfaceFrame {
+    pub n: DVec3,
+    /// Texture coordinates, metres.
+    pub uv: [f64; 2],
+    /// World vector whose dot with a world displacement gives the change of `u` (m/m).
+    pub tu: DVec3,
+    /// Same for `v`.
+    pub tv: DVec3,
+    pub material: usize,
+}
+
+/// Shade a hit: luminance at the point, texture filtered for a pixel
+/// footprint given by the ray differentials `ddu`, `ddv` (change of `d`
+/// per pixel step), or unfiltered when `filter` is false.
+#[inline]
+pub(crate) fn shade(
+    geom: &SceneGeom,
+    textures: &[MipTexture],
+    o: DVec3,
+    d: DVec3,
+    t: f64,
+    s: Surface,
+    footprint: Option<(DVec3, DVec3, f64)>,
+) -> f32 {
+    let p = o + d * t;
+    let f = geom.surface_frame(p, s);
+    let Some(tex) = textures.get(f.material) else {
+        return 0.0;
+    };
+    let lod = match footprint {
+        Some((ddu, ddv, bias)) => {
+            // Ray differentials on the tangent plane: dP = t·(dd − d·(dd·n)/(d·n)).
+            let dn = d.dot(f.n);
+            let dn = if dn.abs() < 1e-4 { -1e-4 } else { dn };
+            let dpu = (ddu - d * (ddu.dot(f.n) / dn)) * t;
+            let dpv = (ddv - d * (ddv.dot(f.n) / dn)) * t;
+            let [ku, kv] = tex.texels_per_m;
+            let (au, av) = (dpu.dot(f.tu) * ku, dpu.dot(f.tv) * kv);
+            let (bu, bv) = (dpv.dot(f.tu) * ku, dpv.dot(f.tv) * kv);
+            let len2 = (au * au + av * av).max(bu * bu + bv * bv);
+            0.5 * log2_approx(len2.max(1e-12)) + bias
+        }
+        None => 0.0,
+    };
+    let albedo = tex.sample(f.uv[0], f.uv[1], lod) as f64;
+    (albedo * geom.irradiance(f.n)) as f32
+}
