@@ -30,11 +30,20 @@ fn setup() -> Setup {
     let scene = [common::Plane::wall(1.5, 0.98, 1.0)];
     let (a, b, next, depth) = common::two_frames(&lens, &pose, DVec3::X, 0.3, DT_S, &scene);
     let motion = common::motion(&pose, &next, DT_S);
-    Setup { lens, a, b, depth, motion }
+    Setup {
+        lens,
+        a,
+        b,
+        depth,
+        motion,
+    }
 }
 
 fn flow_step(s: &Setup, downsample: u32) -> impl FnMut() -> usize {
-    let config = FlowConfig { downsample, ..FlowConfig::default() };
+    let config = FlowConfig {
+        downsample,
+        ..FlowConfig::default()
+    };
     let mut flow = FlowObstacles::new(&config, &s.lens).expect("valid config");
     let mut mask = Image::default();
     move || {
@@ -55,7 +64,10 @@ fn gt_depth_640x480(bencher: divan::Bencher) {
     let s = setup();
     let gt = GtDepthObstacles::new(&GtDepthConfig::default(), &s.lens).expect("valid config");
     let mut mask = Image::default();
-    bencher.bench_local(|| gt.compute(black_box(&s.depth), &mut mask).expect("valid depth"));
+    bencher.bench_local(|| {
+        gt.compute(black_box(&s.depth), &mut mask)
+            .expect("valid depth")
+    });
 }
 
 fn median_ms(mut step: impl FnMut() -> usize, runs: usize) -> f64 {

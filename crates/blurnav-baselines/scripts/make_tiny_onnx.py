@@ -6,8 +6,10 @@ outputs that a test can predict exactly:
 
 * tiny_inverse_luminance_nchw.onnx: input `image` f32 [1, 3, 24, 32] (NCHW),
   output `inverse_depth` f32 [1, 1, 24, 32] = 1 / (mean over channels + 0.1).
-* tiny_depth_nhwc.onnx: input `image` f32 [1, 24, 32, 1] (NHWC, one channel),
-  output `depth` f32 [1, 24, 32] = 4 * image + 0.5 (a "metric depth").
+* tiny_depth_nhwc.onnx: input `image` f32 [1, 24, 32, 3] (NHWC), output
+  `depth` f32 [1, 24, 32] = 4 * (mean over channels) + 0.5 (a "metric depth";
+  the mean over the last axis only gives the right answer when the
+  channels are interleaved, so a wrong layout shows).
 
 Usage (needs `pip install onnx`; deterministic, no randomness):
     python3 scripts/make_tiny_onnx.py            # writes into ../testdata/
@@ -56,20 +58,19 @@ def inverse_luminance_nchw():
 
 
 def depth_nhwc():
-    x = helper.make_tensor_value_info("image", TensorProto.FLOAT, [1, H, W, 1])
+    x = helper.make_tensor_value_info("image", TensorProto.FLOAT, [1, H, W, 3])
     y = helper.make_tensor_value_info("depth", TensorProto.FLOAT, [1, H, W])
-    shape = helper.make_tensor("shape", TensorProto.INT64, [3], [1, H, W])
     nodes = [
-        helper.make_node("Mul", ["image", "gain"], ["scaled"]),
-        helper.make_node("Add", ["scaled", "offset"], ["depth4"]),
-        helper.make_node("Reshape", ["depth4", "shape"], ["depth"]),
+        helper.make_node("ReduceMean", ["image"], ["mean"], axes=[3], keepdims=0),
+        helper.make_node("Mul", ["mean", "gain"], ["scaled"]),
+        helper.make_node("Add", ["scaled", "offset"], ["depth"]),
     ]
     graph = helper.make_graph(
         nodes,
         "tiny_depth",
         [x],
         [y],
-        initializer=[scalar("gain", 4.0), scalar("offset", 0.5), shape],
+        initializer=[scalar("gain", 4.0), scalar("offset", 0.5)],
     )
     save(graph, "tiny_depth_nhwc.onnx")
 

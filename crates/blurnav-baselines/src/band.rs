@@ -58,16 +58,25 @@ mod tests {
         let pinhole = ThinLens::default().with_f_number(22.0);
         assert_eq!(NearBand::default().near_limit_m(&pinhole), limit);
         // A wider blur tolerance widens it linearly.
-        let wide = NearBand { c_max_px: 2.0, ..NearBand::default() };
+        let wide = NearBand {
+            c_max_px: 2.0,
+            ..NearBand::default()
+        };
         let dof = 2.0 * (limit - 1.5);
         assert!((wide.near_limit_m(&pinhole) - (1.5 + dof)).abs() < 1e-12);
     }
 
     #[test]
     fn validation_names_the_field() {
-        let bad = NearBand { c_max_px: -1.0, ..NearBand::default() };
+        let bad = NearBand {
+            c_max_px: -1.0,
+            ..NearBand::default()
+        };
         assert_eq!(bad.validate().unwrap_err().field, "c_max_px");
-        let bad = NearBand { band_f_number: f64::NAN, ..NearBand::default() };
+        let bad = NearBand {
+            band_f_number: f64::NAN,
+            ..NearBand::default()
+        };
         assert_eq!(bad.validate().unwrap_err().field, "band_f_number");
     }
 }

@@ -53,14 +53,18 @@ impl GtDepthObstacles {
 
     /// Write the mask for `depth_m` into `mask` (resized to the camera's
     /// resolution, allocation reused). Returns the number of obstacle pixels.
-    pub fn compute(&self, depth_m: &Image<f32>, mask: &mut Image<u8>) -> Result<usize, BaselineError> {
+    pub fn compute(
+        &self,
+        depth_m: &Image<f32>,
+        mask: &mut Image<u8>,
+    ) -> Result<usize, BaselineError> {
         check_image("depth", depth_m, self.width, self.height)?;
         mask.reset(self.width, self.height, 0);
         let limit = self.near_limit_m;
         let mut count = 0;
         for (m, &z) in mask.data.iter_mut().zip(&depth_m.data) {
-            // `!(z >= limit)` so that NaN lands on the obstacle side.
-            let near = !(f64::from(z) >= limit);
+            // NaN lands on the obstacle side.
+            let near = z.is_nan() || f64::from(z) < limit;
             *m = u8::from(near);
             count += usize::from(near);
         }
@@ -74,7 +78,12 @@ mod tests {
 
     /// The default camera cropped to `w × h` (same 56.25 µm pixels).
     fn small_lens(w: u32, h: u32) -> ThinLens {
-        ThinLens { width_px: w, height_px: h, sensor_width_m: f64::from(w) * 56.25e-6, ..ThinLens::default() }
+        ThinLens {
+            width_px: w,
+            height_px: h,
+            sensor_width_m: f64::from(w) * 56.25e-6,
+            ..ThinLens::default()
+        }
     }
 
     #[test]
@@ -106,7 +115,12 @@ mod tests {
     fn band_follows_config() {
         let lens = small_lens(1, 1);
         let narrow = GtDepthObstacles::new(&GtDepthConfig::default(), &lens).unwrap();
-        let wide = GtDepthConfig { near_band: NearBand { c_max_px: 3.0, ..NearBand::default() } };
+        let wide = GtDepthConfig {
+            near_band: NearBand {
+                c_max_px: 3.0,
+                ..NearBand::default()
+            },
+        };
         let wide = GtDepthObstacles::new(&wide, &lens).unwrap();
         let depth = Image::new(1, 1, 1.9f32); // beyond 1.67 m, within 2.0 m
         let mut mask = Image::default();
@@ -117,14 +131,25 @@ mod tests {
     #[test]
     fn rejects_wrong_size_and_bad_config() {
         let gt = GtDepthObstacles::new(&GtDepthConfig::default(), &ThinLens::default()).unwrap();
-        let err = gt.compute(&Image::new(320, 240, 1.0), &mut Image::default()).unwrap_err();
+        let err = gt
+            .compute(&Image::new(320, 240, 1.0), &mut Image::default())
+            .unwrap_err();
         assert!(err.to_string().contains("320×240"), "{err}");
-        let broken = Image { width: 640, height: 480, data: vec![1.0f32; 5] };
+        let broken = Image {
+            width: 640,
+            height: 480,
+            data: vec![1.0f32; 5],
+        };
         assert!(matches!(
             gt.compute(&broken, &mut Image::default()),
             Err(BaselineError::MalformedImage { got: 5, .. })
         ));
-        let bad = GtDepthConfig { near_band: NearBand { band_f_number: 0.0, ..NearBand::default() } };
+        let bad = GtDepthConfig {
+            near_band: NearBand {
+                band_f_number: 0.0,
+                ..NearBand::default()
+            },
+        };
         match GtDepthObstacles::new(&bad, &ThinLens::default()) {
             Err(BaselineError::Config(e)) => assert_eq!(e.field, "near_band.band_f_number"),
             other => panic!("{other:?}"),

@@ -129,9 +129,15 @@ impl OnnxDepthConfig {
     /// Check every field (the file's existence is checked when loading).
     pub fn validate(&self) -> Result<(), ConfigError> {
         if self.model_path.as_os_str().is_empty() {
-            return Err(ConfigError::new("model_path", "must name an .onnx file, got nothing"));
+            return Err(ConfigError::new(
+                "model_path",
+                "must name an .onnx file, got nothing",
+            ));
         }
-        for (field, v) in [("input_width_px", self.input_width_px), ("input_height_px", self.input_height_px)] {
+        for (field, v) in [
+            ("input_width_px", self.input_width_px),
+            ("input_height_px", self.input_height_px),
+        ] {
             if v == 0 {
                 return Err(ConfigError::new(field, "must be at least 1, got 0"));
             }
@@ -145,7 +151,10 @@ impl OnnxDepthConfig {
         check_positive("exposure", f64::from(self.exposure))?;
         for (c, (&m, &s)) in self.mean.iter().zip(&self.std).enumerate() {
             if !m.is_finite() {
-                return Err(ConfigError::new(format!("mean[{c}]"), format!("must be finite, got {m}")));
+                return Err(ConfigError::new(
+                    format!("mean[{c}]"),
+                    format!("must be finite, got {m}"),
+                ));
             }
             check_positive(&format!("std[{c}]"), f64::from(s))?;
         }
@@ -251,13 +260,17 @@ impl OnnxDepth {
 
     /// One step on the camera's linear `luminance`; writes the mask (1 =
     /// obstacle) and returns the number of obstacle pixels.
-    pub fn compute(&mut self, luminance: &Image<f32>, mask: &mut Image<u8>) -> Result<usize, BaselineError> {
+    pub fn compute(
+        &mut self,
+        luminance: &Image<f32>,
+        mask: &mut Image<u8>,
+    ) -> Result<usize, BaselineError> {
         check_image("luminance", luminance, self.width, self.height)?;
         check_finite_frame("luminance", &luminance.data)?;
         self.to_input.run(&luminance.data, &mut self.small);
         self.pack_input();
         self.run_model()?;
-        self.to_inverse_depth();
+        self.convert_output();
         Ok(self.threshold_into(mask))
     }
 
@@ -283,13 +296,21 @@ impl OnnxDepth {
 
     fn run_model(&mut self) -> Result<(), BaselineError> {
         let c = &self.config;
-        let model_error = |reason: String| BaselineError::Model { path: c.model_path.clone(), reason };
-        let (iw, ih, ic) = (c.input_width_px as usize, c.input_height_px as usize, c.input_channels as usize);
+        let model_error = |reason: String| BaselineError::Model {
+            path: c.model_path.clone(),
+            reason,
+        };
+        let (iw, ih, ic) = (
+            c.input_width_px as usize,
+            c.input_height_px as usize,
+            c.input_channels as usize,
+        );
         let shape = match c.layout {
             TensorLayout::Nchw => [1, ic, ih, iw],
             TensorLayout::Nhwc => [1, ih, iw, ic],
         };
-        let tensor = Tensor::from_shape(&shape, &self.input).map_err(|e| model_error(format!("{e:#}")))?;
+        let tensor =
+            Tensor::from_shape(&shape, &self.input).map_err(|e| model_error(format!("{e:#}")))?;
         let outputs = self
             .model
             .run(tvec!(tensor.into_tensor().into()))
@@ -320,7 +341,7 @@ impl OnnxDepth {
         Ok(())
     }
 
-    fn to_inverse_depth(&mut self) {
+    fn convert_output(&mut self) {
         let c = &self.config;
         for v in &mut self.output {
             let calibrated = c.output_scale * *v + c.output_shift;
@@ -347,14 +368,20 @@ impl OnnxDepth {
                     // NaN ranks as nearest (it is marked an obstacle anyway).
                     self.scratch.clear();
                     self.scratch.extend(
-                        self.inverse_depth.data.iter().map(|v| if v.is_nan() { f32::INFINITY } else { *v }),
+                        self.inverse_depth
+                            .data
+                            .iter()
+                            .map(|v| if v.is_nan() { f32::INFINITY } else { *v }),
                     );
                     let (_, kth, _) = self.scratch.select_nth_unstable_by(n - k, f32::total_cmp);
                     *kth
                 }
             }
         };
-        let (thr, inclusive) = (self.threshold_per_m, self.config.threshold == ThresholdMode::TopFraction);
+        let (thr, inclusive) = (
+            self.threshold_per_m,
+            self.config.threshold == ThresholdMode::TopFraction,
+        );
         mask.reset(self.width, self.height, 0);
         let mut count = 0;
         for (m, &v) in mask.data.iter_mut().zip(&self.inverse_depth.data) {
@@ -391,13 +418,25 @@ mod tests {
 
     #[test]
     fn validation_names_the_field() {
-        let ok = OnnxDepthConfig { model_path: "m.onnx".into(), ..OnnxDepthConfig::default() };
+        let ok = OnnxDepthConfig {
+            model_path: "m.onnx".into(),
+            ..OnnxDepthConfig::default()
+        };
         assert!(ok.validate().is_ok());
-        let bad = OnnxDepthConfig { top_fraction: 1.5, ..ok.clone() };
+        let bad = OnnxDepthConfig {
+            top_fraction: 1.5,
+            ..ok.clone()
+        };
         assert_eq!(bad.validate().unwrap_err().field, "top_fraction");
-        let bad = OnnxDepthConfig { std: [0.2, 0.0, 0.2], ..ok.clone() };
+        let bad = OnnxDepthConfig {
+            std: [0.2, 0.0, 0.2],
+            ..ok.clone()
+        };
         assert_eq!(bad.validate().unwrap_err().field, "std[1]");
-        let bad = OnnxDepthConfig { input_width_px: 0, ..ok };
+        let bad = OnnxDepthConfig {
+            input_width_px: 0,
+            ..ok
+        };
         assert_eq!(bad.validate().unwrap_err().field, "input_width_px");
     }
 }

@@ -11,12 +11,19 @@ use blurnav_baselines::{
 use blurnav_core::{Image, ThinLens};
 
 fn model(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("testdata").join(name)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("testdata")
+        .join(name)
 }
 
 /// The default camera cropped to 64×48 (same pixels, same near band).
 fn lens() -> ThinLens {
-    ThinLens { width_px: 64, height_px: 48, sensor_width_m: 64.0 * 56.25e-6, ..ThinLens::default() }
+    ThinLens {
+        width_px: 64,
+        height_px: 48,
+        sensor_width_m: 64.0 * 56.25e-6,
+        ..ThinLens::default()
+    }
 }
 
 /// Luminance ramp: dark (near, for these models) on the left.
@@ -48,12 +55,17 @@ fn plain(name: &str) -> OnnxDepthConfig {
 }
 
 fn obstacle_columns(mask: &Image<u8>) -> Vec<usize> {
-    (0..mask.width).filter(|&x| (0..mask.height).all(|y| *mask.at(x, y) == 1)).collect()
+    (0..mask.width)
+        .filter(|&x| (0..mask.height).all(|y| *mask.at(x, y) == 1))
+        .collect()
 }
 
 #[test]
 fn nchw_inverse_depth_top_fraction_and_near_band() {
-    let config = OnnxDepthConfig { top_fraction: 0.25, ..plain("tiny_inverse_luminance_nchw.onnx") };
+    let config = OnnxDepthConfig {
+        top_fraction: 0.25,
+        ..plain("tiny_inverse_luminance_nchw.onnx")
+    };
     let mut onnx = OnnxDepth::new(&config, &lens()).unwrap();
     let mut mask = Image::default();
     let n = onnx.compute(&ramp(), &mut mask).unwrap();
@@ -67,7 +79,10 @@ fn nchw_inverse_depth_top_fraction_and_near_band() {
     // The nearest quarter: the 16 leftmost columns.
     assert!(n.abs_diff(16 * 48) <= 48, "{n} obstacle pixels");
     let cols = obstacle_columns(&mask);
-    assert!(cols.len() >= 15 && cols.iter().enumerate().all(|(i, &c)| i == c), "{cols:?}");
+    assert!(
+        cols.len() >= 15 && cols.iter().enumerate().all(|(i, &c)| i == c),
+        "{cols:?}"
+    );
     assert!((17..64).all(|x| (0..48).all(|y| *mask.at(x, y) == 0)));
 
     // Metric: calibrate the scale so that the near limit falls between
@@ -87,14 +102,14 @@ fn nchw_inverse_depth_top_fraction_and_near_band() {
 }
 
 #[test]
-fn nhwc_single_channel_metric_depth() {
-    // depth = 4·(exposure·L) + 0.5 m; put the near limit between columns
+fn nhwc_metric_depth() {
+    // depth = 4·(mean of the 3 channels = exposure·L) + 0.5 m; put the near limit between columns
     // 15 and 16 through the exposure.
     let near_limit_m = 1.5 + lens().depth_of_field_m(1.0) / 2.0;
     let exposure = (near_limit_m - 0.5) / 4.0 / luminance_at(15.5);
     let config = OnnxDepthConfig {
         layout: TensorLayout::Nhwc,
-        input_channels: 1,
+        input_channels: 3,
         exposure: exposure as f32,
         output_kind: OutputKind::Depth,
         threshold: ThresholdMode::NearBand,
@@ -121,20 +136,38 @@ fn errors_name_the_problem() {
         Err(BaselineError::Config(e)) => assert_eq!(e.field, "model_path"),
         other => panic!("{other:?}"),
     }
-    let absent = OnnxDepthConfig { model_path: model("no_such_model.onnx"), ..plain("x") };
+    let absent = OnnxDepthConfig {
+        model_path: model("no_such_model.onnx"),
+        ..plain("x")
+    };
     let err = OnnxDepth::new(&absent, &lens()).unwrap_err();
     assert!(err.to_string().contains("no_such_model.onnx"), "{err}");
-    let not_onnx = OnnxDepthConfig { model_path: model("README.md"), ..plain("x") };
-    assert!(matches!(OnnxDepth::new(&not_onnx, &lens()), Err(BaselineError::Model { .. })));
-    let bad_channels = OnnxDepthConfig { input_channels: 2, ..plain("tiny_depth_nhwc.onnx") };
-    assert!(matches!(OnnxDepth::new(&bad_channels, &lens()), Err(BaselineError::Config(_))));
+    let not_onnx = OnnxDepthConfig {
+        model_path: model("README.md"),
+        ..plain("x")
+    };
+    assert!(matches!(
+        OnnxDepth::new(&not_onnx, &lens()),
+        Err(BaselineError::Model { .. })
+    ));
+    let bad_channels = OnnxDepthConfig {
+        input_channels: 2,
+        ..plain("tiny_depth_nhwc.onnx")
+    };
+    assert!(matches!(
+        OnnxDepth::new(&bad_channels, &lens()),
+        Err(BaselineError::Config(_))
+    ));
 
     let mut onnx = OnnxDepth::new(&plain("tiny_inverse_luminance_nchw.onnx"), &lens()).unwrap();
-    let err = onnx.compute(&Image::new(32, 24, 0.5), &mut Image::default()).unwrap_err();
+    let err = onnx
+        .compute(&Image::new(32, 24, 0.5), &mut Image::default())
+        .unwrap_err();
     assert!(matches!(err, BaselineError::SizeMismatch { .. }), "{err}");
 
     let parsed: OnnxDepthConfig =
-        toml::from_str("model_path = \"m.onnx\"\nlayout = \"nhwc\"\nthreshold = \"near-band\"").unwrap();
+        toml::from_str("model_path = \"m.onnx\"\nlayout = \"nhwc\"\nthreshold = \"near-band\"")
+            .unwrap();
     assert_eq!(parsed.layout, TensorLayout::Nhwc);
     assert_eq!(parsed.threshold, ThresholdMode::NearBand);
     assert!(toml::from_str::<OnnxDepthConfig>("modle_path = \"m.onnx\"").is_err());

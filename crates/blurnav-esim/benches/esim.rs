@@ -27,6 +27,14 @@ fn frames() -> Vec<Image<f32>> {
         .collect()
 }
 
+/// The caller-owned output, with room for the whole sequence (labels too),
+/// reused across runs.
+fn out_buffer() -> EventBuffer {
+    let mut b = EventBuffer::with_capacity(20_000_000);
+    b.labels.reserve(20_000_000);
+    b
+}
+
 /// Shot, leak and hot-pixel noise on (v2e-like rates).
 fn noisy_config() -> EsimConfig {
     let mut c = EsimConfig::default();
@@ -133,7 +141,7 @@ fn pool(threads: usize) -> rayon::ThreadPool {
 fn esim_grating(bencher: divan::Bencher, threads: usize) {
     let frames = frames();
     let mut sim = EventSimulator::new(W, H, &EsimConfig::default(), 1).expect("sim");
-    let mut out = EventBuffer::with_capacity(20_000_000);
+    let mut out = out_buffer();
     let pool = pool(threads);
     bencher.bench_local(|| pool.install(|| run_esim(&mut sim, &frames, &mut out)));
 }
@@ -142,7 +150,7 @@ fn esim_grating(bencher: divan::Bencher, threads: usize) {
 fn esim_grating_all_noise(bencher: divan::Bencher, threads: usize) {
     let frames = frames();
     let mut sim = EventSimulator::new(W, H, &noisy_config(), 1).expect("sim");
-    let mut out = EventBuffer::with_capacity(20_000_000);
+    let mut out = out_buffer();
     let pool = pool(threads);
     bencher.bench_local(|| pool.install(|| run_esim(&mut sim, &frames, &mut out)));
 }
@@ -170,7 +178,7 @@ fn best_of(n: usize, mut f: impl FnMut()) -> f64 {
 fn summary() {
     let frames = frames();
     let intervals = f64::from(FRAMES - 1);
-    let mut out = EventBuffer::with_capacity(20_000_000);
+    let mut out = out_buffer();
 
     let mut base_out = Vec::with_capacity(20_000_000);
     let sim = EventSimulator::new(W, H, &EsimConfig::default(), 1).expect("sim");
@@ -207,6 +215,20 @@ fn summary() {
 }
 
 fn main() {
+    // `ESIM_PROFILE=N` runs only blurnav-esim's no-noise single-thread pass
+    // N times (for `perf`), skipping divan and the summary.
+    if let Some(runs) = std::env::var("ESIM_PROFILE")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        let frames = frames();
+        let mut sim = EventSimulator::new(W, H, &EsimConfig::default(), 1).expect("sim");
+        let mut out = out_buffer();
+        let p = pool(1);
+        let t = best_of(runs, || p.install(|| run_esim(&mut sim, &frames, &mut out)));
+        println!("{} events, best {t:.3} s", out.len());
+        return;
+    }
     divan::main();
     summary();
 }

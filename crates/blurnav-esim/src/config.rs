@@ -217,7 +217,10 @@ mod tests {
         assert!(err.reason.contains("-5"), "{err}");
         let mut bad = EsimConfig::default();
         bad.noise.hot_pixel_fraction = 1.5;
-        assert_eq!(bad.validate().unwrap_err().field, "noise.hot_pixel_fraction");
+        assert_eq!(
+            bad.validate().unwrap_err().field,
+            "noise.hot_pixel_fraction"
+        );
         let mut bad = EsimConfig::default();
         bad.noise.shot_rate_hz = f64::NAN;
         let err = bad.validate().unwrap_err().within("esim");

@@ -44,4 +44,4 @@ pub mod synthetic;
 
 pub use config::{EsimConfig, NoiseConfig, Photoreceptor};
 pub use error::EsimError;
-pub use sim::{EventCounts, EventSimulator, MAX_STEP_US};
+pub use sim::{EventCounts, EventSimulator, MAX_STEP_US, retain_signal};

@@ -90,12 +90,10 @@ impl Model {
             lin_log_ln_t: t.ln(),
             lin_log_inv_t: 1.0 / t,
             refractory_us: c.refractory_period_us,
-            lowpass: (c.lowpass_cutoff_hz > 0.0).then(|| {
-                (
-                    std::f64::consts::TAU * c.lowpass_cutoff_hz * 1e-6,
-                    c.lowpass_dark_luminance,
-                )
-            }),
+            lowpass: (c.lowpass_cutoff_hz > 0.0).then_some((
+                std::f64::consts::TAU * c.lowpass_cutoff_hz * 1e-6,
+                c.lowpass_dark_luminance,
+            )),
             noise: c.noise.any(),
         }
     }
@@ -233,8 +231,11 @@ struct Band {
 fn time_offset(t_rel: f64, dt_us: u32) -> u32 {
     // The event is stamped at the first µs tick at or after the crossing;
     // NaN or out-of-range values (degenerate slopes) are clamped into the
-    // interval `(t0, t1]`.
-    (t_rel.ceil() as u32).clamp(1, dt_us)
+    // interval `(t0, t1]`. `ceil` by hand: without SSE4.1 `f64::ceil` is a
+    // libm call, a tenth of the emulator's time.
+    let t = t_rel as u32; // truncates; saturates; NaN → 0
+    let t = t.saturating_add(u32::from(f64::from(t) < t_rel));
+    t.clamp(1, dt_us)
 }
 
 #[inline(always)]
@@ -348,52 +349,14 @@ impl Band {
     fn row_fast(&mut self, r: usize, log_row: &[f32], step: &Step) {
         let w = self.width;
         let y = (self.row0 + r) as u32;
-        let dt_us = step.dt_us;
-        let dt_f = dt_us as f64;
-        let raw = &mut self.raw;
-        let hist = &mut self.hist;
+        let (raw, hist) = (&mut self.raw, &mut self.hist);
         let mut fired = 0u64;
         for (x, (p, &l1)) in self.pixels[r * w..(r + 1) * w]
             .iter_mut()
             .zip(log_row)
             .enumerate()
         {
-            let l0 = p.l_prev;
-            p.l_prev = l1;
-            let xy = x as u32 | (y << 16);
-            if p.l_ref + p.c_on <= l1 {
-                let inv = dt_f / f64::from(l1 - l0);
-                let mut level = p.l_ref + p.c_on;
-                loop {
-                    let t_off = time_offset(f64::from(level - l0) * inv, dt_us);
-                    raw.push(RawEvent { t_off, xy, meta: 1 });
-                    if let Some(h) = hist.get_mut(t_off as usize) {
-                        *h += 1;
-                    }
-                    fired += 1;
-                    p.l_ref = level;
-                    level += p.c_on;
-                    if level > l1 {
-                        break;
-                    }
-                }
-            } else if p.l_ref - p.c_off >= l1 {
-                let inv = dt_f / f64::from(l1 - l0);
-                let mut level = p.l_ref - p.c_off;
-                loop {
-                    let t_off = time_offset(f64::from(level - l0) * inv, dt_us);
-                    raw.push(RawEvent { t_off, xy, meta: 0 });
-                    if let Some(h) = hist.get_mut(t_off as usize) {
-                        *h += 1;
-                    }
-                    fired += 1;
-                    p.l_ref = level;
-                    level -= p.c_off;
-                    if level < l1 {
-                        break;
-                    }
-                }
-            }
+            fired += pixel_fast(p, l1, x as u32 | (y << 16), step.dt_us, raw, hist);
         }
         self.counts.signal += fired;
     }
@@ -406,22 +369,21 @@ impl Band {
         for (x, &l1) in log_row.iter().enumerate() {
             let i = r * w + x;
             self.noise_events.clear();
-            if let Some(n) = self.noise.get_mut(i) {
-                if n.next_any_us <= t1_rel {
-                    gather_noise(
-                        n,
-                        (y * w + x) as u64,
-                        step,
-                        t1_rel,
-                        &mut self.noise_events,
-                    );
-                }
+            if let Some(n) = self.noise.get_mut(i)
+                && n.next_any_us <= t1_rel
+            {
+                gather_noise(n, (y * w + x) as u64, step, t1_rel, &mut self.noise_events);
             }
             let xy = x as u32 | ((y as u32) << 16);
             let ready = self.ready_us.get(i).copied().unwrap_or(i64::MIN);
             let Some(p) = self.pixels.get_mut(i) else {
                 continue;
             };
+            if model.refractory_us == 0 && self.noise_events.is_empty() {
+                self.counts.signal +=
+                    pixel_fast(p, l1, xy, step.dt_us, &mut self.raw, &mut self.hist);
+                continue;
+            }
             let ready = pixel_general(
                 p,
                 l1,
@@ -439,6 +401,57 @@ impl Band {
             }
         }
     }
+}
+
+/// One pixel over one interval without refractory period or noise events:
+/// every crossing of `L_ref + k·C_on` (or `− k·C_off`) between the previous
+/// sample and `l1`, at its linearly interpolated time. Returns the count.
+#[inline(always)]
+fn pixel_fast(
+    p: &mut Pixel,
+    l1: f32,
+    xy: u32,
+    dt_us: u32,
+    raw: &mut Vec<RawEvent>,
+    hist: &mut [u32],
+) -> u64 {
+    let l0 = p.l_prev;
+    p.l_prev = l1;
+    let mut fired = 0;
+    if p.l_ref + p.c_on <= l1 {
+        let inv = f64::from(dt_us) / f64::from(l1 - l0);
+        let mut level = p.l_ref + p.c_on;
+        loop {
+            let t_off = time_offset(f64::from(level - l0) * inv, dt_us);
+            raw.push(RawEvent { t_off, xy, meta: 1 });
+            if let Some(h) = hist.get_mut(t_off as usize) {
+                *h += 1;
+            }
+            fired += 1;
+            p.l_ref = level;
+            level += p.c_on;
+            if level > l1 {
+                break;
+            }
+        }
+    } else if p.l_ref - p.c_off >= l1 {
+        let inv = f64::from(dt_us) / f64::from(l1 - l0);
+        let mut level = p.l_ref - p.c_off;
+        loop {
+            let t_off = time_offset(f64::from(level - l0) * inv, dt_us);
+            raw.push(RawEvent { t_off, xy, meta: 0 });
+            if let Some(h) = hist.get_mut(t_off as usize) {
+                *h += 1;
+            }
+            fired += 1;
+            p.l_ref = level;
+            level -= p.c_off;
+            if level < l1 {
+                break;
+            }
+        }
+    }
+    fired
 }
 
 /// Append the noise events of one pixel in `(t0, t1]` to `out`, sorted by
@@ -586,6 +599,99 @@ pub struct EventSimulator {
     pending_phase: bool,
     totals: EventCounts,
     sort_scratch: Vec<RawEvent>,
+    merge_tasks: Vec<MergeTask>,
+}
+
+/// One thread's share of the parallel merge: the bins `[bin_lo, bin_hi)`,
+/// which land in `[out_lo, out_hi)` of the time-sorted scratch.
+#[derive(Debug, Clone, Default)]
+struct MergeTask {
+    bin_lo: usize,
+    bin_hi: usize,
+    out_lo: usize,
+    /// Write cursors, band-major: `bands × (bin_hi − bin_lo)`.
+    cursors: Vec<u32>,
+}
+
+impl MergeTask {
+    fn scatter(&mut self, out: &mut [RawEvent], bands: &[Band]) {
+        let nb = self.bin_hi - self.bin_lo;
+        for (k, band) in bands.iter().enumerate() {
+            let Some(cur) = self.cursors.get_mut(k * nb..(k + 1) * nb) else {
+                continue;
+            };
+            for e in &band.raw {
+                let b = (e.t_off as usize).wrapping_sub(self.bin_lo);
+                if let Some(c) = cur.get_mut(b) {
+                    if let Some(dst) = out.get_mut((*c as usize).wrapping_sub(self.out_lo)) {
+                        *dst = *e;
+                    }
+                    *c += 1;
+                }
+            }
+        }
+    }
+}
+
+/// Run the merge tasks in parallel on disjoint parts of `out` (recursive
+/// halving with `rayon::join`: no allocation).
+fn scatter_tasks(tasks: &mut [MergeTask], out: &mut [RawEvent], bands: &[Band]) {
+    match tasks {
+        [] => {}
+        [one] => one.scatter(out, bands),
+        _ => {
+            let mid = tasks.len() / 2;
+            let split = (tasks[mid].out_lo - tasks[0].out_lo).min(out.len());
+            let (ta, tb) = tasks.split_at_mut(mid);
+            let (oa, ob) = out.split_at_mut(split);
+            rayon::join(
+                || scatter_tasks(ta, oa, bands),
+                || scatter_tasks(tb, ob, bands),
+            );
+        }
+    }
+}
+
+/// Split time-sorted packed events into the SoA output slices, in parallel
+/// halves down to 64 k events.
+fn fill_soa(
+    src: &[RawEvent],
+    t0_us: i64,
+    t: &mut [i64],
+    x: &mut [u16],
+    y: &mut [u16],
+    on: &mut [bool],
+    labels: &mut [EventLabel],
+) {
+    if src.len() > 1 << 16 {
+        let m = src.len() / 2;
+        let (sa, sb) = src.split_at(m);
+        let (ta, tb) = t.split_at_mut(m.min(t.len()));
+        let (xa, xb) = x.split_at_mut(m.min(x.len()));
+        let (ya, yb) = y.split_at_mut(m.min(y.len()));
+        let (oa, ob) = on.split_at_mut(m.min(on.len()));
+        let (la, lb) = labels.split_at_mut(m.min(labels.len()));
+        rayon::join(
+            || fill_soa(sa, t0_us, ta, xa, ya, oa, la),
+            || fill_soa(sb, t0_us, tb, xb, yb, ob, lb),
+        );
+        return;
+    }
+    for (e, d) in src.iter().zip(t) {
+        *d = t0_us + i64::from(e.t_off);
+    }
+    for (e, d) in src.iter().zip(x) {
+        *d = e.xy as u16;
+    }
+    for (e, d) in src.iter().zip(y) {
+        *d = (e.xy >> 16) as u16;
+    }
+    for (e, d) in src.iter().zip(on) {
+        *d = e.meta & 1 == 1;
+    }
+    for (e, d) in src.iter().zip(labels) {
+        *d = label_from_meta(e.meta);
+    }
 }
 
 impl EventSimulator {
@@ -625,8 +731,16 @@ impl EventSimulator {
                 pixels.push(Pixel {
                     l_ref: 0.0,
                     l_prev: 0.0,
-                    c_on: draw(Stream::ThresholdOn, Stream::ThresholdOff, config.contrast_threshold_on),
-                    c_off: draw(Stream::ThresholdOff, Stream::ThresholdOn, config.contrast_threshold_off),
+                    c_on: draw(
+                        Stream::ThresholdOn,
+                        Stream::ThresholdOff,
+                        config.contrast_threshold_on,
+                    ),
+                    c_off: draw(
+                        Stream::ThresholdOff,
+                        Stream::ThresholdOn,
+                        config.contrast_threshold_off,
+                    ),
                 });
                 if model.noise {
                     let s = nz.rate_spread_log;
@@ -643,8 +757,16 @@ impl EventSimulator {
                         next_leak_us: f64::INFINITY,
                         next_hot_us: f64::INFINITY,
                         shot_rate_per_us: shot_hz * 1e-6,
-                        leak_period_us: if leak_hz > 0.0 { 1e6 / leak_hz } else { f64::INFINITY },
-                        hot_period_us: if hot { 1e6 / nz.hot_pixel_rate_hz } else { f64::INFINITY },
+                        leak_period_us: if leak_hz > 0.0 {
+                            1e6 / leak_hz
+                        } else {
+                            f64::INFINITY
+                        },
+                        hot_period_us: if hot {
+                            1e6 / nz.hot_pixel_rate_hz
+                        } else {
+                            f64::INFINITY
+                        },
                         shot_draws: 0,
                     });
                 }
@@ -654,7 +776,11 @@ impl EventSimulator {
                 rows,
                 width,
                 pixels,
-                ready_us: if model.refractory_us > 0 { vec![i64::MIN; n] } else { Vec::new() },
+                ready_us: if model.refractory_us > 0 {
+                    vec![i64::MIN; n]
+                } else {
+                    Vec::new()
+                },
                 noise,
                 log_row: vec![0.0; width],
                 raw: Vec::new(),
@@ -677,6 +803,7 @@ impl EventSimulator {
             pending_phase: false,
             totals: EventCounts::default(),
             sort_scratch: Vec::new(),
+            merge_tasks: Vec::new(),
         })
     }
 
@@ -745,7 +872,11 @@ impl EventSimulator {
 
     /// The photoreceptor's log signal of `luminance` (no low-pass), written
     /// into `out` (resized): what the pixels compare with their references.
-    pub fn log_intensity(&self, luminance: &Image<f32>, out: &mut Image<f32>) -> Result<(), EsimError> {
+    pub fn log_intensity(
+        &self,
+        luminance: &Image<f32>,
+        out: &mut Image<f32>,
+    ) -> Result<(), EsimError> {
         self.check_frame(luminance)?;
         out.reset(self.width, self.height, 0.0);
         for y in 0..self.height {
@@ -777,7 +908,10 @@ impl EventSimulator {
     }
 
     fn check_frame(&self, lum: &Image<f32>) -> Result<(), EsimError> {
-        if lum.width != self.width || lum.height != self.height || lum.data.len() != self.width * self.height {
+        if lum.width != self.width
+            || lum.height != self.height
+            || lum.data.len() != self.width * self.height
+        {
             return Err(EsimError::FrameSize {
                 expected_width: self.width,
                 expected_height: self.height,
@@ -787,19 +921,25 @@ impl EventSimulator {
             });
         }
         // One branch-free pass; the position is looked up only on failure.
-        if !lum.data.iter().fold(true, |ok, v| ok & v.is_finite()) {
-            if let Some(i) = lum.data.iter().position(|v| !v.is_finite()) {
-                return Err(EsimError::NonFiniteLuminance {
-                    x: i % self.width,
-                    y: i / self.width,
-                    value: lum.data[i],
-                });
-            }
+        if !lum.data.iter().fold(true, |ok, v| ok & v.is_finite())
+            && let Some(i) = lum.data.iter().position(|v| !v.is_finite())
+        {
+            return Err(EsimError::NonFiniteLuminance {
+                x: i % self.width,
+                y: i / self.width,
+                value: lum.data.get(i).copied().unwrap_or(f32::NAN),
+            });
         }
         Ok(())
     }
 
-    fn restart(&mut self, luminance: &Image<f32>, t_us: i64, phase_seed: Option<u64>, epoch: u64) -> Result<(), EsimError> {
+    fn restart(
+        &mut self,
+        luminance: &Image<f32>,
+        t_us: i64,
+        phase_seed: Option<u64>,
+        epoch: u64,
+    ) -> Result<(), EsimError> {
         self.check_frame(luminance)?;
         let model = self.model;
         self.noise_seed = hash(self.seed, Stream::Shot, epoch, u64::MAX);
@@ -837,9 +977,19 @@ impl EventSimulator {
     /// a counter-based hash of `(seed, window_index, pixel)`, and the noise
     /// clocks restart with draws keyed by `window_index`, so every window
     /// is reproducible on its own.
-    pub fn reset_random_phase(&mut self, luminance: &Image<f32>, t_us: i64, window_index: u64) -> Result<(), EsimError> {
+    pub fn reset_random_phase(
+        &mut self,
+        luminance: &Image<f32>,
+        t_us: i64,
+        window_index: u64,
+    ) -> Result<(), EsimError> {
         let phase_seed = hash(self.seed, Stream::Phase, window_index, 1);
-        self.restart(luminance, t_us, Some(phase_seed), window_index.wrapping_add(1))
+        self.restart(
+            luminance,
+            t_us,
+            Some(phase_seed),
+            window_index.wrapping_add(1),
+        )
     }
 
     /// Append the events in `(t_prev, t_us]` to `out`, sorted by time (ties
@@ -849,7 +999,12 @@ impl EventSimulator {
     /// `Signal`). Errors, before any state changes: a frame of another
     /// size, a non-finite luminance, `t_us` not after the previous sample
     /// or more than [`MAX_STEP_US`] after it, or no reset yet.
-    pub fn advance(&mut self, luminance: &Image<f32>, t_us: i64, out: &mut EventBuffer) -> Result<(), EsimError> {
+    pub fn advance(
+        &mut self,
+        luminance: &Image<f32>,
+        t_us: i64,
+        out: &mut EventBuffer,
+    ) -> Result<(), EsimError> {
         let t0 = self.t_prev_us.ok_or(EsimError::NotReset)?;
         self.check_frame(luminance)?;
         if t_us <= t0 {
@@ -874,7 +1029,8 @@ impl EventSimulator {
             dt_us,
             t0_rel_us: (t0 - self.t_origin_us) as f64,
             pending_phase: self.pending_phase,
-            use_hist: bins.saturating_mul(self.bands.len()) <= HIST_BUDGET + 4 * self.width * self.height,
+            use_hist: bins.saturating_mul(self.bands.len())
+                <= HIST_BUDGET + 4 * self.width * self.height,
             noise_seed: self.noise_seed,
         };
         let model = self.model;
@@ -896,36 +1052,28 @@ impl EventSimulator {
         if out.labels.len() != out.len() {
             out.labels.resize(out.len(), EventLabel::Signal);
         }
-        let base = out.len();
         let n: usize = self.bands.iter().map(|b| b.raw.len()).sum();
-        let total = base + n;
-        out.t_us.resize(total, 0);
-        out.x.resize(total, 0);
-        out.y.resize(total, 0);
-        out.on.resize(total, false);
-        out.labels.resize(total, EventLabel::Signal);
-        let t0 = step.t0_us;
-        let mut write = |pos: usize, e: &RawEvent| {
-            if let Some(t) = out.t_us.get_mut(pos) {
-                *t = t0 + i64::from(e.t_off);
-            }
-            if let Some(x) = out.x.get_mut(pos) {
-                *x = e.xy as u16;
-            }
-            if let Some(y) = out.y.get_mut(pos) {
-                *y = (e.xy >> 16) as u16;
-            }
-            if let Some(o) = out.on.get_mut(pos) {
-                *o = e.meta & 1 == 1;
-            }
-            if let Some(l) = out.labels.get_mut(pos) {
-                *l = label_from_meta(e.meta);
-            }
-        };
+        // Scatter the packed events into time order first (one stream per
+        // time bin, 12 bytes each), then split them into the SoA output in
+        // sequential passes: much kinder to the caches than scattering into
+        // five arrays at once.
+        let threads = rayon::current_num_threads().min(8);
+        let parallel = threads > 1 && n > 1 << 17;
+        let sorted = &mut self.sort_scratch;
         if step.use_hist {
+            if sorted.len() < n {
+                sorted.resize(
+                    n,
+                    RawEvent {
+                        t_off: 0,
+                        xy: 0,
+                        meta: 0,
+                    },
+                );
+            }
             // Exclusive prefix sums, bin-major then band-major: the start of
-            // each (bin, band) run in the output.
-            let mut acc = base as u32;
+            // each (bin, band) run.
+            let mut acc = 0u32;
             let bins = step.dt_us as usize + 1;
             for bin in 0..bins {
                 for b in &mut self.bands {
@@ -936,31 +1084,123 @@ impl EventSimulator {
                     }
                 }
             }
-            for b in &mut self.bands {
-                for e in &b.raw {
-                    if let Some(slot) = b.hist.get_mut(e.t_off as usize) {
-                        write(*slot as usize, e);
-                        *slot += 1;
+            if parallel {
+                // Bin ranges of about n / threads events each; every task
+                // reads all events and writes its own range.
+                let starts = self.bands.first().map(|b| b.hist.as_slice()).unwrap_or(&[]);
+                self.merge_tasks.resize_with(threads, MergeTask::default);
+                let mut bin_lo = 0;
+                for (j, task) in self.merge_tasks.iter_mut().enumerate() {
+                    let bin_hi = if j + 1 == threads {
+                        bins
+                    } else {
+                        let target = (n * (j + 1) / threads) as u32;
+                        starts.partition_point(|&s| s < target).max(bin_lo)
+                    };
+                    task.bin_lo = bin_lo;
+                    task.bin_hi = bin_hi;
+                    task.out_lo = starts.get(bin_lo).map_or(n, |&s| s as usize);
+                    task.cursors.clear();
+                    for b in &self.bands {
+                        task.cursors
+                            .extend_from_slice(b.hist.get(bin_lo..bin_hi).unwrap_or(&[]));
+                    }
+                    bin_lo = bin_hi;
+                }
+                scatter_tasks(&mut self.merge_tasks, &mut sorted[..n], &self.bands);
+            } else {
+                for b in &mut self.bands {
+                    for e in &b.raw {
+                        if let Some(slot) = b.hist.get_mut(e.t_off as usize) {
+                            if let Some(dst) = sorted.get_mut(*slot as usize) {
+                                *dst = *e;
+                            }
+                            *slot += 1;
+                        }
                     }
                 }
             }
         } else {
-            self.sort_scratch.clear();
+            sorted.clear();
             for b in &self.bands {
-                self.sort_scratch.extend_from_slice(&b.raw);
+                sorted.extend_from_slice(&b.raw);
             }
             // Stable: ties keep the pixel order of the concatenation.
-            self.sort_scratch.sort_by_key(|e| e.t_off);
-            for (k, e) in self.sort_scratch.iter().enumerate() {
-                write(base + k, e);
-            }
+            sorted.sort_by_key(|e| e.t_off);
+        }
+        if parallel {
+            let base = out.len();
+            let total = base + n;
+            out.t_us.resize(total, 0);
+            out.x.resize(total, 0);
+            out.y.resize(total, 0);
+            out.on.resize(total, false);
+            out.labels.resize(total, EventLabel::Signal);
+            fill_soa(
+                &sorted[..n],
+                step.t0_us,
+                &mut out.t_us[base..],
+                &mut out.x[base..],
+                &mut out.y[base..],
+                &mut out.on[base..],
+                &mut out.labels[base..],
+            );
+            return;
+        }
+        let sorted = &sorted[..n.min(sorted.len())];
+        let t0 = step.t0_us;
+        out.t_us
+            .extend(sorted.iter().map(|e| t0 + i64::from(e.t_off)));
+        out.x.extend(sorted.iter().map(|e| e.xy as u16));
+        out.y.extend(sorted.iter().map(|e| (e.xy >> 16) as u16));
+        out.on.extend(sorted.iter().map(|e| e.meta & 1 == 1));
+        out.labels
+            .extend(sorted.iter().map(|e| label_from_meta(e.meta)));
+    }
+}
+
+/// Keep only the events labelled [`EventLabel::Signal`] (a buffer without
+/// labels is all signal and is left as it is); order is preserved.
+pub fn retain_signal(events: &mut EventBuffer) {
+    if events.labels.len() != events.len() {
+        return;
+    }
+    let mut k = 0;
+    for i in 0..events.len() {
+        if events.labels[i] == EventLabel::Signal {
+            events.t_us[k] = events.t_us[i];
+            events.x[k] = events.x[i];
+            events.y[k] = events.y[i];
+            events.on[k] = events.on[i];
+            events.labels[k] = EventLabel::Signal;
+            k += 1;
         }
     }
+    events.t_us.truncate(k);
+    events.x.truncate(k);
+    events.y.truncate(k);
+    events.on.truncate(k);
+    events.labels.truncate(k);
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn retain_signal_keeps_order() {
+        use blurnav_core::Event;
+        let mut b = EventBuffer::new();
+        for (i, l) in [EventLabel::Shot, EventLabel::Signal, EventLabel::Hot, EventLabel::Signal]
+            .into_iter()
+            .enumerate()
+        {
+            b.push_labeled(Event { t_us: i as i64, x: i as u16, y: 0, on: true }, l);
+        }
+        retain_signal(&mut b);
+        assert_eq!(b.t_us, vec![1, 3]);
+        assert_eq!(b.labels.len(), 2);
+    }
 
     #[test]
     fn fast_ln_matches_std() {

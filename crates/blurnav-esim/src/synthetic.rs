@@ -34,13 +34,21 @@ pub fn translating_texture(
     let mut waves = [(0.0f64, 0.0f64, 0.0f64); 6];
     let mut s = seed;
     for (i, w) in waves.iter_mut().enumerate() {
-        s = s.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        s = s
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
         let a = (s >> 11) as f64 / (1u64 << 53) as f64;
-        s = s.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        s = s
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
         let b = (s >> 11) as f64 / (1u64 << 53) as f64;
         let wavelength = 6.0 + 34.0 * (i as f64 / 5.0);
         let angle = std::f64::consts::TAU * a;
-        *w = (angle.cos() / wavelength, angle.sin() / wavelength, std::f64::consts::TAU * b);
+        *w = (
+            angle.cos() / wavelength,
+            angle.sin() / wavelength,
+            std::f64::consts::TAU * b,
+        );
     }
     out.reset(width, height, 0.0);
     for y in 0..height {

@@ -1,6 +1,9 @@
 //! Noise statistics, thread-count independence, and window mode against
 //! continuous emulation.
 
+// Helpers outside #[test] fns: a failed unwrap is a failed test.
+#![allow(clippy::unwrap_used)]
+
 use blurnav_core::{EventBuffer, EventLabel, Image};
 use blurnav_esim::synthetic::translating_texture;
 use blurnav_esim::{EsimConfig, EventSimulator};
@@ -50,16 +53,31 @@ fn noise_rates_and_labels_on_static_input() {
     }
     let shot_rate = shot as f64 / n_px / seconds;
     let leak_rate = leak as f64 / n_px / seconds;
-    assert!((shot_rate / 2.0 - 1.0).abs() < 0.1, "shot rate {shot_rate} Hz");
-    assert!((leak_rate / 0.5 - 1.0).abs() < 0.1, "leak rate {leak_rate} Hz");
+    assert!(
+        (shot_rate / 2.0 - 1.0).abs() < 0.1,
+        "shot rate {shot_rate} Hz"
+    );
+    assert!(
+        (leak_rate / 0.5 - 1.0).abs() < 0.1,
+        "leak rate {leak_rate} Hz"
+    );
     assert_eq!(leak_on, leak, "leak events are ON");
     let on_fraction = shot_on as f64 / shot as f64;
-    assert!((on_fraction - 0.5).abs() < 0.02, "shot ON fraction {on_fraction}");
+    assert!(
+        (on_fraction - 0.5).abs() < 0.02,
+        "shot ON fraction {on_fraction}"
+    );
     // Hot pixels: ~41 expected (binomial); each at the configured rate.
     let n_hot = hot_pixels.len() as f64;
-    assert!((n_hot - 0.01 * n_px).abs() < 4.0 * (0.01 * n_px).sqrt(), "{n_hot} hot pixels");
+    assert!(
+        (n_hot - 0.01 * n_px).abs() < 4.0 * (0.01 * n_px).sqrt(),
+        "{n_hot} hot pixels"
+    );
     let hot_rate = hot as f64 / n_hot / seconds;
-    assert!((hot_rate / 100.0 - 1.0).abs() < 0.1, "hot rate {hot_rate} Hz");
+    assert!(
+        (hot_rate / 100.0 - 1.0).abs() < 0.1,
+        "hot rate {hot_rate} Hz"
+    );
     let c = sim.counts();
     assert_eq!((c.signal, c.shot, c.leak, c.hot), (0, shot, leak, hot));
 }
@@ -126,7 +144,13 @@ fn pearson(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// Event frame (|p| counts) of `events`, summed over `tile × tile` blocks.
-fn event_frame(events: &EventBuffer, range: (usize, usize), w: usize, h: usize, tile: usize) -> Vec<f64> {
+fn event_frame(
+    events: &EventBuffer,
+    range: (usize, usize),
+    w: usize,
+    h: usize,
+    tile: usize,
+) -> Vec<f64> {
     let (tw, th) = (w / tile, h / tile);
     let mut f = vec![0.0; tw * th];
     for i in range.0..range.1 {
@@ -167,7 +191,8 @@ fn window_vs_continuous(burn_in_ms: i64, burn_in_steps: i64) -> Agreement {
     let mut cont_events = EventBuffer::new();
     cont.reset(&frames[0], 0).unwrap();
     for k in 1..=warmup {
-        cont.advance(&frames[k as usize], k * 1000, &mut cont_events).unwrap();
+        cont.advance(&frames[k as usize], k * 1000, &mut cont_events)
+            .unwrap();
     }
     let mut win = EventSimulator::new(w, h, &cfg, 1).unwrap();
     let mut win_events = EventBuffer::new();
@@ -176,15 +201,22 @@ fn window_vs_continuous(burn_in_ms: i64, burn_in_steps: i64) -> Agreement {
     for k in warmup..warmup + windows {
         let (t0, t1) = (k * 1000, (k + 1) * 1000);
         cont_events.clear();
-        cont.advance(&frames[(k + 1) as usize], t1, &mut cont_events).unwrap();
-        win.reset_random_phase(&frames[(k - burn_in_ms) as usize], t0 - burn_in_ms * 1000, k as u64)
+        cont.advance(&frames[(k + 1) as usize], t1, &mut cont_events)
             .unwrap();
+        win.reset_random_phase(
+            &frames[(k - burn_in_ms) as usize],
+            t0 - burn_in_ms * 1000,
+            k as u64,
+        )
+        .unwrap();
         for j in 1..=burn_in_steps {
             let t_ms = k - burn_in_ms + burn_in_ms * j / burn_in_steps;
-            win.advance(&frames[t_ms as usize], t_ms * 1000, &mut win_events).unwrap();
+            win.advance(&frames[t_ms as usize], t_ms * 1000, &mut win_events)
+                .unwrap();
         }
         win_events.clear();
-        win.advance(&frames[(k + 1) as usize], t1, &mut win_events).unwrap();
+        win.advance(&frames[(k + 1) as usize], t1, &mut win_events)
+            .unwrap();
         n_cont += cont_events.len();
         n_win += win_events.len();
         let all = |b: &EventBuffer| (0, b.len());
@@ -229,7 +261,10 @@ fn window_mode_with_burn_in_agrees_with_continuous_emulation() {
             a.mean_window,
             a.mean_continuous
         );
-        assert!(a.r_tiles >= 0.8 && a.r_accumulated >= 0.8, "burn-in {ms}/{steps}");
+        assert!(
+            a.r_tiles >= 0.8 && a.r_accumulated >= 0.8,
+            "burn-in {ms}/{steps}"
+        );
     }
 }
 
@@ -244,4 +279,39 @@ fn window_mode_without_burn_in_overcounts_by_the_reversals_only() {
     // A phase uniform over the whole (−C_off, C_on) would give −50 %.
     assert!(bias > 0.0 && bias < 0.3, "bias {bias}");
     assert!(a.r_tiles >= 0.8 && a.r_accumulated >= 0.8);
+}
+
+/// Full-size frames exercise the parallel merge (more than 2^17 events per
+/// step): 1, 2 and 3 threads give the same stream.
+#[test]
+fn parallel_merge_matches_sequential_on_full_frames() {
+    use blurnav_esim::synthetic::moving_grating;
+    let (w, h) = (640, 480);
+    let frames: Vec<Image<f32>> = (0..4)
+        .map(|k| {
+            let mut f = Image::default();
+            moving_grating(w, h, k, &mut f);
+            f
+        })
+        .collect();
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                let mut sim = EventSimulator::new(w, h, &EsimConfig::default(), 3).unwrap();
+                let mut out = EventBuffer::new();
+                sim.reset(&frames[0], 0).unwrap();
+                for (k, f) in frames.iter().enumerate().skip(1) {
+                    sim.advance(f, k as i64 * 1000, &mut out).unwrap();
+                }
+                out
+            })
+    };
+    let one = run(1);
+    assert!(one.len() > 3 * (1 << 17), "{} events", one.len());
+    assert!(one.is_time_sorted());
+    assert!(run(2) == one, "2 threads differ");
+    assert!(run(3) == one, "3 threads differ");
 }

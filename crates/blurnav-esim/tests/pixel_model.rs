@@ -1,5 +1,8 @@
 //! The pixel model against analytic cases and invariants.
 
+// Helpers outside #[test] fns: a failed unwrap is a failed test.
+#![allow(clippy::unwrap_used)]
+
 use blurnav_core::{Event, EventBuffer, EventLabel, Image};
 use blurnav_esim::synthetic::translating_texture;
 use blurnav_esim::{EsimConfig, EsimError, EventSimulator};
@@ -33,7 +36,8 @@ fn single_pixel_ramp_fires_at_the_analytic_times() {
     for (slope_per_us, label) in [(1.3e-3, "up"), (-0.77e-3, "down")] {
         let mut sim = EventSimulator::new(1, 1, &cfg, 1).unwrap();
         let l_start = -1.5f64;
-        sim.reset(&Image::new(1, 1, lum_for_log(l_start, eps)), 0).unwrap();
+        sim.reset(&Image::new(1, 1, lum_for_log(l_start, eps)), 0)
+            .unwrap();
         let mut out = EventBuffer::new();
         // 20 frames 250 µs apart (crossings spread over many intervals,
         // several per interval).
@@ -41,7 +45,8 @@ fn single_pixel_ramp_fires_at_the_analytic_times() {
         for k in 1..=20 {
             let t = k * dt;
             let l = l_start + slope_per_us * t as f64;
-            sim.advance(&Image::new(1, 1, lum_for_log(l, eps)), t, &mut out).unwrap();
+            sim.advance(&Image::new(1, 1, lum_for_log(l, eps)), t, &mut out)
+                .unwrap();
         }
         let total_dl = slope_per_us * 20.0 * dt as f64;
         let expected = (total_dl.abs() / c).floor() as usize;
@@ -64,7 +69,8 @@ fn one_large_step_gives_floor_of_dl_over_c_events_spread_in_the_interval() {
     let cfg = no_mismatch();
     let eps = cfg.log_epsilon;
     let mut sim = EventSimulator::new(1, 1, &cfg, 1).unwrap();
-    sim.reset(&Image::new(1, 1, lum_for_log(-2.0, eps)), 1_000).unwrap();
+    sim.reset(&Image::new(1, 1, lum_for_log(-2.0, eps)), 1_000)
+        .unwrap();
     let mut out = EventBuffer::new();
     // ΔL = 1.1 over 1000 µs: 5 events at 1000 + k·0.2/1.1·1000 µs.
     sim.advance(&Image::new(1, 1, lum_for_log(-0.9, eps)), 2_000, &mut out)
@@ -186,7 +192,8 @@ fn refractory_period_is_respected_and_delays_rather_than_drops_change() {
     };
     let eps = cfg.log_epsilon;
     let mut sim = EventSimulator::new(1, 1, &cfg, 1).unwrap();
-    sim.reset(&Image::new(1, 1, lum_for_log(-2.0, eps)), 0).unwrap();
+    sim.reset(&Image::new(1, 1, lum_for_log(-2.0, eps)), 0)
+        .unwrap();
     let mut out = EventBuffer::new();
     // ΔL = 0.7 in 100 µs: crossings at 28.6, 57.1, 85.7 µs; with a 200 µs
     // refractory period they come out at 29, 229, 429 µs.
@@ -251,20 +258,36 @@ fn bad_input_is_rejected_without_panicking() {
     sim.reset(&good, 100).unwrap();
     let err = sim.advance(&good, 100, &mut out).unwrap_err();
     let msg = err.to_string();
-    assert!(msg.contains("100") && matches!(err, EsimError::NonIncreasingTime { previous_us: 100, got_us: 100 }), "{msg}");
+    assert!(
+        msg.contains("100")
+            && matches!(
+                err,
+                EsimError::NonIncreasingTime {
+                    previous_us: 100,
+                    got_us: 100
+                }
+            ),
+        "{msg}"
+    );
     let err = sim.advance(&good, 50, &mut out).unwrap_err();
     assert!(err.to_string().contains("50") && err.to_string().contains("100"));
-    let err = sim.advance(&good, 100 + (1i64 << 40), &mut out).unwrap_err();
+    let err = sim
+        .advance(&good, 100 + (1i64 << 40), &mut out)
+        .unwrap_err();
     assert!(matches!(err, EsimError::TimeStepTooLarge { .. }), "{err}");
     let mut nan = good.clone();
     nan.data[8 * 2 + 5] = f32::NAN;
     let err = sim.advance(&nan, 200, &mut out).unwrap_err();
-    assert!(matches!(err, EsimError::NonFiniteLuminance { x: 5, y: 2, .. }), "{err}");
+    assert!(
+        matches!(err, EsimError::NonFiniteLuminance { x: 5, y: 2, .. }),
+        "{err}"
+    );
     // Nothing changed: the next good frame still works from t = 100.
     sim.advance(&good, 200, &mut out).unwrap();
     assert!(out.is_empty());
     // Negative luminance counts as black rather than failing.
-    sim.advance(&Image::new(8, 4, -1.0f32), 300, &mut out).unwrap();
+    sim.advance(&Image::new(8, 4, -1.0f32), 300, &mut out)
+        .unwrap();
     assert!(out.iter().all(|e| !e.on) && !out.is_empty());
 
     assert!(EventSimulator::new(0, 4, &cfg, 0).is_err());
@@ -299,7 +322,8 @@ fn low_pass_follows_the_first_order_step_response() {
         .collect();
     for step_us in [5i64, 50] {
         let mut sim = EventSimulator::new(1, 1, &cfg, 1).unwrap();
-        sim.reset(&Image::new(1, 1, lum_for_log(l0, eps)), 0).unwrap();
+        sim.reset(&Image::new(1, 1, lum_for_log(l0, eps)), 0)
+            .unwrap();
         let mut out = EventBuffer::new();
         let frame = Image::new(1, 1, i1 as f32);
         let mut t = 0;
@@ -311,7 +335,8 @@ fn low_pass_follows_the_first_order_step_response() {
         for (e, want) in out.iter().zip(&expected) {
             // Linear interpolation of a convex curve between samples errs
             // by at most ~step²/(8τ) in time; allow that plus 1 µs.
-            let tol = 1.0 + (step_us * step_us) as f64 / (8.0 * tau_us) * 2.0 + 0.02 * step_us as f64;
+            let tol =
+                1.0 + (step_us * step_us) as f64 / (8.0 * tau_us) * 2.0 + 0.02 * step_us as f64;
             assert!(
                 (e.t_us as f64 - want).abs() <= tol,
                 "step {step_us}: event at {} µs, analytic {want:.1} (tol {tol:.1})",

@@ -38,11 +38,13 @@ pub struct TrialConfig {
     pub time_limit_s: f64,
     /// Perception and command rate, Hz: one 1 ms event window is looked at
     /// every 1/rate seconds and its command is held until the next.
-    /// Default 25.
+    /// Default 20 (7.5 cm of flight per command at 1.5 m/s).
     pub control_rate_hz: f64,
     /// Frames rendered per event window (its start, its end and evenly
-    /// spaced ones between), ≥ 2; the emulator interpolates between
-    /// them. Default 3.
+    /// spaced ones between), ≥ 2; the emulator interpolates log intensity
+    /// linearly between them. Default 2: over 1 ms the image moves under
+    /// ~1 px even beside a trunk at 0.5 m, where linear interpolation is
+    /// accurate, and rendering is the closed loop's dominant cost.
     pub sensor_subsamples: u32,
 }
 
@@ -56,8 +58,8 @@ impl Default for TrialConfig {
             goal_radius_m: 0.5,
             keep_out_radius_m: 1.0,
             time_limit_s: 40.0,
-            control_rate_hz: 25.0,
-            sensor_subsamples: 3,
+            control_rate_hz: 20.0,
+            sensor_subsamples: 2,
         }
     }
 }

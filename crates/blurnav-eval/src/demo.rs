@@ -81,7 +81,16 @@ pub struct DemoTiming {
     pub perception_us_mean: f64,
     /// Perception time per step, µs, in step order.
     pub perception_us_per_step: Vec<f64>,
-    /// Wall time of the whole demo (render, emulate, perceive, fly, write), s.
+    /// Wall time rendering frames, s.
+    pub render_s: f64,
+    /// Wall time emulating the event sensor, s.
+    pub emulate_s: f64,
+    /// Wall time in the perception step, s.
+    pub perceive_s: f64,
+    /// Wall time flying (physics, collision checks), s.
+    pub control_s: f64,
+    /// Wall time of the whole demo (the stages above, set-up, pictures,
+    /// writing), s.
     pub wall_s: f64,
 }
 
@@ -169,7 +178,12 @@ pub fn run_demo(
         .collect();
     events.sort_by(f64::total_cmp);
     let perception = result.sorted_perception_us();
+    let (render_s, emulate_s, perceive_s, control_s) = result.stage_seconds();
     let timing = DemoTiming {
+        render_s,
+        emulate_s,
+        perceive_s,
+        control_s,
         perception_us_median: percentile_sorted(&perception, 0.5),
         perception_us_p99: percentile_sorted(&perception, 0.99),
         perception_us_mean: perception.iter().sum::<f64>() / perception.len().max(1) as f64,

@@ -131,6 +131,10 @@ pub struct Observation {
     /// Wall-clock time of the perception step only (not rendering or
     /// emulation), microseconds.
     pub perception_us: f64,
+    /// Wall-clock time spent rendering the window's frames, µs.
+    pub render_us: f64,
+    /// Wall-clock time spent emulating the sensor, µs.
+    pub emulate_us: f64,
 }
 
 /// Borrowed pictures of the last window, for figures.
@@ -242,15 +246,19 @@ impl MapSource for EventSource {
     ) -> Result<Observation, EvalError> {
         self.events.clear();
         let n = i64::from(self.subsamples.max(2));
+        let (mut render_us, mut emulate_us) = (0.0, 0.0);
         for k in 0..n {
             // Sub-samples spread evenly over [t − 1, t − 1 + ΔT] µs: the
             // emulator emits the events of (t_prev, t], so the window's
             // events land in [t, t + ΔT), the perception's half-open window.
             let dt_us = motion.window_us * k / (n - 1) - 1;
             let pose = motion.pose_at(dt_us);
+            let started = Instant::now();
             self.renderer
                 .render(scene, &pose, &mut self.frame)
                 .map_err(|e| EvalError::Render(e.to_string()))?;
+            let rendered = Instant::now();
+            render_us += (rendered - started).as_secs_f64() * 1e6;
             let t_us = motion.t_start_us + dt_us;
             if k == 0 {
                 self.esim
@@ -261,6 +269,7 @@ impl MapSource for EventSource {
                     .advance(&self.frame.luminance, t_us, &mut self.events)
                     .map_err(|e| EvalError::Esim(e.to_string()))?;
             }
+            emulate_us += rendered.elapsed().as_secs_f64() * 1e6;
         }
         let (yaw, pitch) = goal_bearing_rad;
         let t0 = motion.t_start_us;
@@ -277,6 +286,8 @@ impl MapSource for EventSource {
             events_in_window: self.events.len(),
             command,
             perception_us,
+            render_us,
+            emulate_us,
         })
     }
 

@@ -1,6 +1,8 @@
 //! One closed-loop trial: perceive → command → fly, until the goal, a
 //! collision or the time limit.
 
+use std::time::Instant;
+
 use blurnav_core::DVec3;
 use blurnav_nav::{
     DroneState, GoalRegion, Quadrotor, SegmentEnd, Setpoint, body_flu_to_world, check_collision,
@@ -97,6 +99,16 @@ pub struct StepRecord {
     /// reproducible: kept out of anything compared byte for byte.
     #[serde(skip)]
     pub perception_us: f64,
+    /// Wall-clock time rendering this window's frames, µs (not reproducible).
+    #[serde(skip)]
+    pub render_us: f64,
+    /// Wall-clock time emulating the sensor, µs (not reproducible).
+    #[serde(skip)]
+    pub emulate_us: f64,
+    /// Wall-clock time flying the control period (physics and collision
+    /// checks), µs (not reproducible).
+    #[serde(skip)]
+    pub control_us: f64,
 }
 
 /// What the robot hit.
@@ -170,6 +182,19 @@ impl TrialResult {
         let mut t: Vec<f64> = self.records.iter().map(|r| r.perception_us).collect();
         t.sort_by(f64::total_cmp);
         t
+    }
+
+    /// Total wall-clock seconds per stage over the trial:
+    /// `(render, emulate, perceive, control)`.
+    pub fn stage_seconds(&self) -> (f64, f64, f64, f64) {
+        self.records.iter().fold((0.0, 0.0, 0.0, 0.0), |(r, e, p, c), s| {
+            (
+                r + s.render_us * 1e-6,
+                e + s.emulate_us * 1e-6,
+                p + s.perception_us * 1e-6,
+                c + s.control_us * 1e-6,
+            )
+        })
     }
 
     /// Mean events per window.
@@ -276,6 +301,9 @@ pub fn run_trial_with(
                 },
                 events_in_window: obs.events_in_window,
                 perception_us: obs.perception_us,
+                render_us: obs.render_us,
+                emulate_us: obs.emulate_us,
+                control_us: 0.0,
             };
             observer(&StepView {
                 record: &record,
@@ -287,11 +315,11 @@ pub fn run_trial_with(
                 yaw_rad: Some(wrap_angle_rad(s.yaw_rad + cmd.target_yaw_rad)),
                 hold_altitude_m: Some(flight.altitude_m),
             };
-            records.push(record);
             // Fly exactly to the next window's start time.
             let next_t_s = (step as i64 + 1) as f64 * period_us as f64 * 1e-6;
             let duration_s = next_t_s - quad.state().time_s;
-            match fly_segment(
+            let started = Instant::now();
+            let end = fly_segment(
                 &mut quad,
                 &setpoint,
                 duration_s,
@@ -299,7 +327,11 @@ pub fn run_trial_with(
                 radius_m,
                 &goal,
                 &mut path_length_m,
-            )? {
+            )?;
+            let mut record = record;
+            record.control_us = started.elapsed().as_secs_f64() * 1e6;
+            records.push(record);
+            match end {
                 SegmentEnd::Elapsed => {}
                 SegmentEnd::ReachedGoal => {
                     outcome = Outcome::ReachedGoal;

@@ -1,1 +1,225 @@
-fn main() {}
+//! One full perception step at 640×480 on a 1 ms window: accumulation +
+//! 32×32 local variance + threshold + policy + command, on one core.
+//!
+//! The window is synthetic until the demo flight can supply one: three
+//! vertical bands of dense events (near trunks) on a sparse background,
+//! ~2.5 % of the pixels firing (see `window()`). The baseline, timed in the
+//! same run, computes the same 80×60 variance samples by direct 32×32
+//! window sums. The frame used is written to
+//! `$CARGO_TARGET_DIR/perception_window.npy` (else `<workspace>/target/`) for
+//! `bench/run_opencv_reference.sh`; when that script has left
+//! `opencv_variance_ms.txt` beside it, the ratio against OpenCV's boxFilter
+//! variance is printed too.
+
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use blurnav_core::{EventBuffer, Image, ThinLens};
+use blurnav_focus::{
+    EventFrame, Perception, PerceptionConfig, PolicyState, SharpnessMap, SharpnessScratch,
+    WindowGrid, accumulate_event_frame, command_from_obstacle_mask, local_variance_into,
+    local_variance_naive, obstacle_mask_into, sharpness_into,
+};
+use common::{Band, synthetic_window};
+
+fn window() -> EventBuffer {
+    let bands = [
+        Band { x0: 150, x1: 230, density: 0.08 },
+        Band { x0: 400, x1: 440, density: 0.12 },
+        Band { x0: 560, x1: 590, density: 0.05 },
+    ];
+    synthetic_window(2026, 640, 480, &bands, 0.005, 0, 1000)
+}
+
+fn perception() -> Perception {
+    let mut p = Perception::new(&ThinLens::default(), &PerceptionConfig::default())
+        .expect("default configuration is valid");
+    p.set_goal_bearing(0.05, 0.0);
+    p
+}
+
+/// The whole step as the closed loop calls it.
+#[divan::bench]
+fn full_step(bencher: divan::Bencher) {
+    let events = window();
+    let mut p = perception();
+    bencher.bench_local(|| p.process_window(black_box(events.as_slice()), 0, 1000));
+}
+
+/// Naive baseline: the same 80×60 variance samples by direct window sums.
+#[divan::bench(sample_count = 30)]
+fn naive_variance_grid(bencher: divan::Bencher) {
+    let events = window();
+    let grid = WindowGrid::new(640, 480, 32, 8).expect("valid grid");
+    let mut frame = EventFrame::new(640, 480).expect("valid frame");
+    bencher.bench_local(|| {
+        frame.clear();
+        accumulate_event_frame(black_box(events.as_slice()), &mut frame).expect("in range");
+        local_variance_naive(frame.counts(), &grid)
+    });
+}
+
+/// The dense per-pixel 32×32 variance map (what OpenCV's boxFilter computes).
+#[divan::bench(sample_count = 30)]
+fn dense_variance_map(bencher: divan::Bencher) {
+    let events = window();
+    let mut frame = EventFrame::new(640, 480).expect("valid frame");
+    accumulate_event_frame(events.as_slice(), &mut frame).expect("in range");
+    let mut scratch = SharpnessScratch::new();
+    let mut out = SharpnessMap::new(WindowGrid::new(640, 480, 32, 1).expect("valid grid"));
+    bencher.bench_local(|| local_variance_into(black_box(&frame), 32, 1, &mut scratch, &mut out));
+}
+
+fn median_us(mut run: impl FnMut(), samples: usize) -> f64 {
+    run();
+    let mut t: Vec<f64> = (0..samples)
+        .map(|_| {
+            let s = Instant::now();
+            run();
+            s.elapsed().as_secs_f64() * 1e6
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t[t.len() / 2]
+}
+
+fn out_dir() -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target")
+    })
+}
+
+/// NumPy `.npy` v1.0, little-endian float32, C order. Hand-written: ten
+/// lines, and this crate must not depend on the I/O crate.
+fn write_npy_f32(path: &std::path::Path, image: &Image<f32>) -> std::io::Result<()> {
+    let dict = format!(
+        "{{'descr': '<f4', 'fortran_order': False, 'shape': ({}, {}), }}",
+        image.height, image.width
+    );
+    // Magic (6) + version (2) + header length (2) + dict + '\n', padded to 64.
+    let pad = (64 - (10 + dict.len() + 1) % 64) % 64;
+    let header = format!("{dict}{}\n", " ".repeat(pad));
+    let mut bytes = b"\x93NUMPY\x01\x00".to_vec();
+    bytes.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    bytes.extend_from_slice(header.as_bytes());
+    for v in &image.data {
+        bytes.extend_from_slice(&v.to_le_bytes());
+    }
+    std::fs::write(path, bytes)
+}
+
+fn main() {
+    divan::main();
+
+    // Summary in one place, timed in this run.
+    let events = window();
+    let mut frame = EventFrame::new(640, 480).expect("valid frame");
+    accumulate_event_frame(events.as_slice(), &mut frame).expect("in range");
+    let mut p = perception();
+    let step = median_us(
+        || {
+            black_box(p.process_window(black_box(events.as_slice()), 0, 1000).ok());
+        },
+        2001,
+    );
+    let grid = WindowGrid::new(640, 480, 32, 8).expect("valid grid");
+    let mut f2 = EventFrame::new(640, 480).expect("valid frame");
+    let naive = median_us(
+        || {
+            f2.clear();
+            accumulate_event_frame(events.as_slice(), &mut f2).expect("in range");
+            black_box(local_variance_naive(f2.counts(), &grid));
+        },
+        31,
+    );
+    let mut scratch = SharpnessScratch::new();
+    let mut dense = SharpnessMap::new(WindowGrid::new(640, 480, 32, 1).expect("valid grid"));
+    let dense_us = median_us(
+        || {
+            black_box(local_variance_into(&frame, 32, 1, &mut scratch, &mut dense).ok());
+        },
+        101,
+    );
+    // Stage by stage, for where the time goes.
+    let mut f3 = EventFrame::new(640, 480).expect("valid frame");
+    let accumulate = median_us(
+        || {
+            f3.clear();
+            black_box(accumulate_event_frame(events.as_slice(), &mut f3).ok());
+        },
+        2001,
+    );
+    let measure = PerceptionConfig::default().measure;
+    let mut s3 = SharpnessScratch::new();
+    let mut map = SharpnessMap::new(WindowGrid::new(640, 480, 32, 8).expect("valid grid"));
+    let sharp = median_us(
+        || {
+            black_box(sharpness_into(&frame, &measure, &mut s3, &mut map).ok());
+        },
+        2001,
+    );
+    let mut tscratch = Vec::with_capacity(4800);
+    let mut mask = Image::new(80, 60, 0u8);
+    let config = PerceptionConfig::default();
+    let threshold = median_us(
+        || {
+            black_box(obstacle_mask_into(&map, &config.threshold, config.min_sharpness, &mut tscratch, &mut mask));
+        },
+        2001,
+    );
+    let lens = ThinLens::default();
+    let mut state = PolicyState::with_capacity(80);
+    let policy = median_us(
+        || {
+            black_box(command_from_obstacle_mask(&mask, 0.05, 0.0, &lens, &config, &mut state));
+        },
+        2001,
+    );
+    let cmd = p.process_window(events.as_slice(), 0, 1000).expect("valid window");
+    println!();
+    println!("perception step 640x480, one core, synthetic 1 ms window");
+    println!(
+        "  events in window: {} ({:.2} % of pixels fired)",
+        events.len(),
+        100.0 * frame.active_fraction()
+    );
+    println!("  full step median:                  {step:9.1} µs  (target <= 250 µs)");
+    println!("  naive direct-sum variance (80x60): {naive:9.1} µs  ratio {:.0}x", naive / step);
+    println!("  dense 32x32 variance map (640x480):{dense_us:9.1} µs");
+    println!(
+        "  stages: accumulate {accumulate:.1} µs, sharpness {sharp:.1} µs, threshold {threshold:.1} µs, policy {policy:.1} µs"
+    );
+    println!(
+        "  command: yaw {:+.3} rad, v = {:?}, blocked {}",
+        cmd.target_yaw_rad, cmd.velocity_body_mps, cmd.blocked
+    );
+
+    let dir = out_dir();
+    let npy = dir.join("perception_window.npy");
+    let image = Image::from_vec(
+        640,
+        480,
+        frame.counts().data.iter().map(|&c| f32::from(c)).collect(),
+    )
+    .expect("640x480 values");
+    match std::fs::create_dir_all(&dir).and_then(|()| write_npy_f32(&npy, &image)) {
+        Ok(()) => println!("  event frame written to {}", npy.display()),
+        Err(e) => println!("  could not write {}: {e}", npy.display()),
+    }
+    let reference = dir.join("opencv_variance_ms.txt");
+    match std::fs::read_to_string(&reference).ok().and_then(|s| s.trim().parse::<f64>().ok()) {
+        Some(ms) => println!(
+            "  OpenCV boxFilter variance (1 thread, from {}): {:.1} µs  ratio {:.1}x",
+            reference.display(),
+            ms * 1e3,
+            ms * 1e3 / step
+        ),
+        None => println!(
+            "  no OpenCV reference yet: run bench/run_opencv_reference.sh, then this bench again"
+        ),
+    }
+}

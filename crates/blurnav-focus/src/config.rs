@@ -229,6 +229,11 @@ pub struct PerceptionConfig {
     /// Lateral speed when blocked, towards the side with more free columns,
     /// m/s. Default 0.0 (stop).
     pub blocked_lateral_speed_mps: f64,
+    /// Longest run of consecutive empty windows the stream answers with a
+    /// command each; after that a quiet gap (a paused sensor, a timestamp
+    /// jump) is skipped up to the next event's window and the skipped
+    /// windows are counted. Default 1000 (1 s at ΔT = 1 ms).
+    pub max_quiet_windows: u64,
     /// Drop (and count) out-of-order or off-sensor events instead of
     /// returning an error. Default false (error).
     pub drop_invalid_events: bool,
@@ -257,10 +262,14 @@ impl Default for PerceptionConfig {
             switch_penalty_rad: 0.1,
             blocked_forward_speed_mps: 0.0,
             blocked_lateral_speed_mps: 0.0,
+            max_quiet_windows: 1000,
             drop_invalid_events: false,
         }
     }
 }
+
+/// Longest accepted window, µs (1 hour): keeps window arithmetic far from overflow.
+const MAX_WINDOW_US: i64 = 3_600_000_000;
 
 fn check_non_negative(field: &str, value: f64) -> Result<(), ConfigError> {
     if value.is_finite() && value >= 0.0 {
@@ -289,10 +298,10 @@ impl PerceptionConfig {
     /// section (`measure.window_px`, `goal_weight`); wrap with
     /// [`ConfigError::within`]`("perception")`.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        if self.window_us <= 0 {
+        if !(1..=MAX_WINDOW_US).contains(&self.window_us) {
             return Err(ConfigError::new(
                 "window_us",
-                format!("must be at least 1 µs, got {}", self.window_us),
+                format!("must be in 1..={MAX_WINDOW_US} µs (1 h), got {}", self.window_us),
             ));
         }
         self.measure.validate().map_err(|e| e.within("measure"))?;

@@ -70,8 +70,9 @@ pub enum FocusError {
         /// Window end, µs.
         t_end_us: i64,
     },
-    /// A timestamp so close to `i64::MAX` that the window end would overflow.
-    #[error("event {index} at t = {t_us} µs is too close to the end of the i64 time range")]
+    /// A timestamp so close to `i64::MIN` or `i64::MAX` that window
+    /// arithmetic would overflow.
+    #[error("event {index} at t = {t_us} µs is too close to the ends of the i64 time range")]
     TimestampOverflow {
         /// Index of the event in the slice passed in.
         index: usize,

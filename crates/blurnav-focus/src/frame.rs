@@ -11,7 +11,7 @@ use crate::FocusError;
 #[derive(Debug, Clone, PartialEq)]
 pub struct EventFrame {
     counts: Image<u16>,
-    /// Row-major indices of the non-zero pixels, in first-touch order.
+    /// The non-zero pixels as `y << 16 | x`, in first-touch order.
     touched: Vec<u32>,
     events: usize,
 }
@@ -22,10 +22,10 @@ impl EventFrame {
     pub fn new(width_px: usize, height_px: usize) -> Result<Self, FocusError> {
         let n = width_px
             .checked_mul(height_px)
-            .filter(|&n| n > 0 && u32::try_from(n).is_ok())
+            .filter(|&n| n > 0 && width_px <= 1 << 16 && height_px <= 1 << 16)
             .ok_or_else(|| FocusError::Geometry {
                 reason: format!(
-                    "event frame {width_px}×{height_px} must have between 1 and 2^32 − 1 pixels"
+                    "event frame {width_px}×{height_px} must have 1 to 65536 pixels each way"
                 ),
             })?;
         Ok(Self {
@@ -50,9 +50,15 @@ impl EventFrame {
         &self.counts
     }
 
-    /// Row-major indices of the pixels with a non-zero count.
+    /// The pixels with a non-zero count, packed as `y << 16 | x`, in
+    /// first-touch order (see [`touched_xy`](Self::touched_xy)).
     pub fn touched(&self) -> &[u32] {
         &self.touched
+    }
+
+    /// The pixels with a non-zero count as `(x, y)`, in first-touch order.
+    pub fn touched_xy(&self) -> impl ExactSizeIterator<Item = (usize, usize)> + '_ {
+        self.touched.iter().map(|&p| ((p & 0xffff) as usize, (p >> 16) as usize))
     }
 
     /// Number of events added since the last [`clear`](Self::clear).
@@ -76,8 +82,8 @@ impl EventFrame {
         let idx = y * self.counts.width + x;
         if let Some(c) = self.counts.data.get_mut(idx) {
             if *c == 0 {
-                // idx < width·height ≤ u32::MAX (checked in `new`).
-                self.touched.push(idx as u32);
+                // Packed coordinates: no division to unpack them later.
+                self.touched.push((y as u32) << 16 | x as u32);
             }
             *c = c.saturating_add(1);
             self.events += 1;
@@ -89,8 +95,10 @@ impl EventFrame {
 
     /// Reset to an empty frame in O(pixels that fired).
     pub fn clear(&mut self) {
-        for &idx in &self.touched {
-            if let Some(c) = self.counts.data.get_mut(idx as usize) {
+        let w = self.counts.width;
+        for &p in &self.touched {
+            let idx = (p >> 16) as usize * w + (p & 0xffff) as usize;
+            if let Some(c) = self.counts.data.get_mut(idx) {
                 *c = 0;
             }
         }
@@ -163,7 +171,7 @@ mod tests {
         assert_eq!(accumulate_event_frame(b.as_slice(), &mut f).unwrap(), 3);
         assert_eq!(*f.counts().at(1, 1), 2);
         assert_eq!(*f.counts().at(3, 2), 1);
-        assert_eq!(f.touched(), &[5, 11]);
+        assert_eq!(f.touched_xy().collect::<Vec<_>>(), [(1, 1), (3, 2)]);
         assert_eq!(f.event_count(), 3);
         f.clear();
         assert!(f.counts().data.iter().all(|&c| c == 0));

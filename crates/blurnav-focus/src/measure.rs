@@ -155,18 +155,23 @@ impl SharpnessMap {
 }
 
 /// Reusable buffers for [`sharpness_into`]: integral images of per-cell
-/// sums. Sized on first use for a grid and reused while the grid stays.
+/// sums and the lookup tables that map pixels and samples to cells. Sized
+/// on first use for a grid and reused while the grid stays.
 #[derive(Debug, Clone, Default)]
 pub struct SharpnessScratch {
-    cell_px: usize,
+    grid: Option<WindowGrid>,
     cells_w: usize,
-    cells_h: usize,
-    /// Integral image of Σ value, `(cells_w+1) × (cells_h+1)`.
-    sum: Vec<u64>,
-    /// Integral image of Σ value², same layout.
-    sum_sq: Vec<u64>,
-    /// Per-pixel energy of the dense measures (Laplacian, Tenengrad).
-    energy_row: Vec<u64>,
+    /// Integral images of `[Σ value, Σ value²]`, interleaved (one pass
+    /// builds both), `(cells_w+1) × (cells_h+1)`, row-major.
+    sums: Vec<[u64; 2]>,
+    /// Pixel column → integral column (cell column + 1).
+    x_to_cell: Vec<u32>,
+    /// Pixel row → offset of its integral row (cell row + 1).
+    y_to_row: Vec<u32>,
+    /// Sample column → integral columns `[c0, c1)` and pixel count.
+    col_spans: Vec<(usize, usize, u64)>,
+    /// Sample row → integral row offsets `[r0, r1)` and pixel count.
+    row_spans: Vec<(usize, usize, u64)>,
 }
 
 impl SharpnessScratch {
@@ -182,24 +187,44 @@ impl SharpnessScratch {
         s
     }
 
+    /// Zero the sums; rebuild the tables when the grid changed.
     fn prepare(&mut self, grid: &WindowGrid) {
-        self.cell_px = grid.cell_px();
-        self.cells_w = grid.image_width_px.div_ceil(self.cell_px);
-        self.cells_h = grid.image_height_px.div_ceil(self.cell_px);
-        let n = (self.cells_w + 1) * (self.cells_h + 1);
-        self.sum.clear();
-        self.sum.resize(n, 0);
-        self.sum_sq.clear();
-        self.sum_sq.resize(n, 0);
-        if self.energy_row.len() < grid.image_width_px {
-            self.energy_row.resize(grid.image_width_px, 0);
+        if self.grid.as_ref() == Some(grid) {
+            self.sums.fill([0; 2]);
+            return;
         }
+        let cp = grid.cell_px();
+        let (w, h) = (grid.image_width_px, grid.image_height_px);
+        self.cells_w = w.div_ceil(cp);
+        let cells_h = h.div_ceil(cp);
+        let stride = self.cells_w + 1;
+        let n = stride * (cells_h + 1);
+        self.sums.clear();
+        self.sums.resize(n, [0; 2]);
+        self.x_to_cell.clear();
+        self.x_to_cell.extend((0..w).map(|x| (x / cp + 1) as u32));
+        self.y_to_row.clear();
+        self.y_to_row.extend((0..h).map(|y| ((y / cp + 1) * stride) as u32));
+        self.col_spans.clear();
+        self.col_spans.extend((0..grid.cols).map(|i| {
+            let (x0, x1) = grid.window_x_px(i);
+            (x0 / cp, x1.div_ceil(cp), (x1 - x0) as u64)
+        }));
+        self.row_spans.clear();
+        self.row_spans.extend((0..grid.rows).map(|j| {
+            let (y0, y1) = grid.window_y_px(j);
+            (y0 / cp * stride, y1.div_ceil(cp) * stride, (y1 - y0) as u64)
+        }));
+        self.grid = Some(*grid);
     }
 
     #[inline]
     fn add(&mut self, x: usize, y: usize, v: u64) {
-        let idx = (y / self.cell_px + 1) * (self.cells_w + 1) + x / self.cell_px + 1;
-        if let (Some(s), Some(q)) = (self.sum.get_mut(idx), self.sum_sq.get_mut(idx)) {
+        let (Some(&cx), Some(&ry)) = (self.x_to_cell.get(x), self.y_to_row.get(y)) else {
+            return;
+        };
+        let idx = ry as usize + cx as usize;
+        if let Some([s, q]) = self.sums.get_mut(idx) {
             *s += v;
             *q += v * v;
         }
@@ -208,31 +233,17 @@ impl SharpnessScratch {
     /// Turn per-cell sums (stored at offset (1, 1)) into integral images.
     fn integrate(&mut self) {
         let stride = self.cells_w + 1;
-        for table in [&mut self.sum, &mut self.sum_sq] {
-            for r in 1..=self.cells_h {
-                let (above, here) = table.split_at_mut(r * stride);
-                let above = &above[(r - 1) * stride..];
-                let mut run = 0u64;
-                for c in 1..stride {
-                    run += here[c];
-                    here[c] = above[c] + run;
-                }
+        let mut rows = self.sums.chunks_exact_mut(stride);
+        let Some(mut above) = rows.next() else { return };
+        for here in rows {
+            let (mut run0, mut run1) = (0u64, 0u64);
+            for (h, a) in here.iter_mut().zip(above.iter()).skip(1) {
+                run0 += h[0];
+                run1 += h[1];
+                *h = [a[0] + run0, a[1] + run1];
             }
+            above = here;
         }
-    }
-
-    /// Σ and Σ² over the cells holding pixels `[x0,x1) × [y0,y1)`.
-    #[inline]
-    fn box_sums(&self, (x0, x1): (usize, usize), (y0, y1): (usize, usize)) -> (u64, u64) {
-        let cp = self.cell_px;
-        let stride = self.cells_w + 1;
-        let (cx0, cx1) = (x0 / cp, x1.div_ceil(cp));
-        let (cy0, cy1) = (y0 / cp, y1.div_ceil(cp));
-        let at = |t: &[u64], cy: usize, cx: usize| t.get(cy * stride + cx).copied().unwrap_or(0);
-        let rect = |t: &[u64]| {
-            (at(t, cy1, cx1) + at(t, cy0, cx0)).wrapping_sub(at(t, cy0, cx1) + at(t, cy1, cx0))
-        };
-        (rect(&self.sum), rect(&self.sum_sq))
     }
 }
 
@@ -295,10 +306,9 @@ fn fill_from_counts(
     scratch.prepare(&grid);
     let w = frame.width_px();
     let counts = &frame.counts().data;
-    for &idx in frame.touched() {
-        let idx = idx as usize;
-        let c = u64::from(counts.get(idx).copied().unwrap_or(0));
-        scratch.add(idx % w, idx / w, c);
+    for (x, y) in frame.touched_xy() {
+        let c = u64::from(counts.get(y * w + x).copied().unwrap_or(0));
+        scratch.add(x, y, c);
     }
     scratch.integrate();
     evaluate(scratch, out, rate);
@@ -306,18 +316,34 @@ fn fill_from_counts(
 }
 
 fn evaluate(scratch: &SharpnessScratch, out: &mut SharpnessMap, mean_only: bool) {
-    let grid = out.grid;
-    for j in 0..grid.rows {
-        let ys = grid.window_y_px(j);
+    let sums = &scratch.sums[..];
+    // Rectangle sums from the four corners; wrapping is exact because the
+    // true sums are non-negative and fit.
+    let rect = |r0: usize, r1: usize, c0: usize, c1: usize| {
+        let at = |k: usize| sums.get(k).copied().unwrap_or([0; 2]);
+        let (a, b, c, d) = (at(r1 + c1), at(r0 + c0), at(r0 + c1), at(r1 + c0));
+        let one = |k: usize| (a[k].wrapping_add(b[k])).wrapping_sub(c[k].wrapping_add(d[k]));
+        (one(0), one(1))
+    };
+    // u64 holds n·Σ² exactly up to 256×256 windows of saturated counts.
+    let small = out.grid.window_px <= 256;
+    for (j, &(r0, r1, ny)) in scratch.row_spans.iter().enumerate() {
         let row = out.values.row_mut(j);
-        for (i, v) in row.iter_mut().enumerate() {
-            let xs = grid.window_x_px(i);
-            let n = ((xs.1 - xs.0) * (ys.1 - ys.0)) as u64;
-            let (s1, s2) = scratch.box_sums(xs, ys);
-            *v = if mean_only {
-                if n == 0 { 0.0 } else { (s1 as f64 / n as f64) as f32 }
+        for (v, &(c0, c1, nx)) in row.iter_mut().zip(&scratch.col_spans) {
+            let n = nx * ny;
+            let (s1, s2) = rect(r0, r1, c0, c1);
+            *v = if n == 0 {
+                0.0
+            } else if mean_only {
+                (s1 as f64 / n as f64) as f32
             } else {
-                variance_from_sums(n, s1, s2)
+                if small {
+                    // Exact integer numerator: no cancellation.
+                    let num = (n * s2).saturating_sub(s1 * s1);
+                    (num as f64 / (n * n) as f64) as f32
+                } else {
+                    variance_from_sums(n, s1, s2)
+                }
             };
         }
     }

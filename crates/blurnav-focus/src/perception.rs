@@ -18,13 +18,16 @@ pub struct PerceptionStats {
     pub windows: u64,
     /// Events added to event frames.
     pub events: u64,
-    /// Events dropped for coming out of time order (`drop_invalid_events`).
+    /// Events dropped for coming out of time order, or with a timestamp
+    /// within 2·ΔT of the ends of the i64 range (`drop_invalid_events`).
     pub dropped_out_of_order: u64,
     /// Events dropped for lying off the sensor (`drop_invalid_events`).
     pub dropped_out_of_range: u64,
     /// Events dropped by [`Perception::process_window`] for lying outside
     /// its window (`drop_invalid_events`).
     pub dropped_outside_window: u64,
+    /// Empty windows skipped without a command (`max_quiet_windows`).
+    pub windows_skipped: u64,
 }
 
 /// Details of one step beside its [`Command`], for replay tools.
@@ -48,7 +51,8 @@ pub struct StepInfo {
 /// `window_us`; a window closes when an event at or after its end arrives
 /// (or [`advance_to`](Self::advance_to) passes it), emitting one command
 /// stamped with the window end. Windows without events close too (an empty
-/// frame: nothing in view moved). The command stream depends only on the
+/// frame: nothing in view moved), up to `max_quiet_windows` in a row; longer
+/// quiet gaps are skipped and counted. The command stream depends only on the
 /// events, never on how they are sliced.
 #[derive(Debug, Clone)]
 pub struct Perception {
@@ -68,6 +72,8 @@ pub struct Perception {
     last_t_us: Option<i64>,
     /// The last closed frame was empty and its products are all-zero.
     products_empty: bool,
+    /// Consecutive empty windows closed by the stream so far.
+    quiet_run: u64,
     last_info: StepInfo,
     stats: PerceptionStats,
 }
@@ -95,6 +101,7 @@ impl Perception {
             window_start_us: None,
             last_t_us: None,
             products_empty: false,
+            quiet_run: 0,
             last_info: StepInfo {
                 compute_time: Duration::ZERO,
                 threshold: f32::INFINITY,
@@ -167,6 +174,7 @@ impl Perception {
         self.window_start_us = None;
         self.last_t_us = None;
         self.products_empty = false;
+        self.quiet_run = 0;
         self.policy.reset();
     }
 
@@ -174,7 +182,7 @@ impl Perception {
     /// append a command to `out` for every window that closes.
     ///
     /// Bad input: unless `drop_invalid_events`, an event older than its
-    /// predecessor, off the sensor, or within 2·ΔT of `i64::MAX` is an
+    /// predecessor, off the sensor, or within 2·ΔT of the ends of the i64 range is an
     /// error and then *nothing* of this slice is consumed (the state is as
     /// before the call). With `drop_invalid_events` such events are skipped
     /// and counted in [`stats`](Self::stats).
@@ -196,10 +204,10 @@ impl Perception {
         }
         let (w, h) = (self.lens.width_px as usize, self.lens.height_px as usize);
         let window = self.config.window_us;
-        let t_max = i64::MAX - 2 * window;
+        let (t_min, t_max) = (i64::MIN + 2 * window, i64::MAX - 2 * window);
         for i in 0..events.len() {
             let (t, x, y) = (events.t_us[i], events.x[i], events.y[i]);
-            if self.last_t_us.is_some_and(|last| t < last) || t > t_max {
+            if self.last_t_us.is_some_and(|last| t < last) || t > t_max || t < t_min {
                 self.stats.dropped_out_of_order += 1;
                 continue;
             }
@@ -229,7 +237,8 @@ impl Perception {
 
     /// [`advance_to`](Self::advance_to) with a callback.
     pub fn advance_to_with(&mut self, t_us: i64, mut on_command: impl FnMut(&Command, &StepInfo)) {
-        let t_us = t_us.min(i64::MAX - 2 * self.config.window_us);
+        let w2 = 2 * self.config.window_us;
+        let t_us = t_us.clamp(i64::MIN + w2, i64::MAX - w2);
         if self.last_t_us.is_none_or(|last| t_us > last) {
             self.last_t_us = Some(t_us);
         }
@@ -253,13 +262,14 @@ impl Perception {
     /// The error `push` would return for `events`, if any.
     fn check_stream(&self, events: &EventSlice<'_>) -> Result<(), FocusError> {
         let (w, h) = (self.lens.width_px as usize, self.lens.height_px as usize);
+        let t_min = i64::MIN + 2 * self.config.window_us;
         let t_max = i64::MAX - 2 * self.config.window_us;
         let mut last = self.last_t_us;
         for (index, ((&t, &x), &y)) in events.t_us.iter().zip(events.x).zip(events.y).enumerate() {
             if let Some(previous_t_us) = last.filter(|&l| t < l) {
                 return Err(FocusError::OutOfOrder { index, t_us: t, previous_t_us });
             }
-            if t > t_max {
+            if t > t_max || t < t_min {
                 return Err(FocusError::TimestampOverflow { index, t_us: t });
             }
             if usize::from(x) >= w || usize::from(y) >= h {
@@ -278,7 +288,20 @@ impl Perception {
             if end > t_us {
                 break;
             }
+            if self.frames[self.active].is_empty() && self.quiet_run >= self.config.max_quiet_windows {
+                // A long quiet gap: jump to the window holding `t_us`.
+                let skip_to = t_us.div_euclid(window) * window;
+                let skipped = (i128::from(skip_to) - i128::from(start)) / i128::from(window);
+                self.stats.windows_skipped += u64::try_from(skipped).unwrap_or(u64::MAX);
+                self.window_start_us = Some(skip_to);
+                break;
+            }
             let cmd = self.step(self.active, end);
+            if self.frames[self.active].is_empty() {
+                self.quiet_run += 1;
+            } else {
+                self.quiet_run = 0;
+            }
             // The closed frame becomes the picture; the older one is reused.
             self.active = 1 - self.active;
             self.frames[self.active].clear();

@@ -186,6 +186,32 @@ fn drop_mode_counts_bad_events_and_keeps_the_good_stream() {
 }
 
 #[test]
+fn long_quiet_gaps_are_skipped_and_counted() {
+    let mut events = common::synthetic_recording(7, 0, 2, &[]);
+    // The same two windows again 5 s later.
+    let later = common::synthetic_recording(8, 5_000_000, 2, &[]);
+    events.extend_from(&later);
+    let config = PerceptionConfig { max_quiet_windows: 10, ..Default::default() };
+    let run = |cuts: &[usize]| {
+        let mut p = Perception::new(&ThinLens::default(), &config).unwrap();
+        let mut out = Vec::new();
+        let mut start = 0;
+        for &end in cuts.iter().chain(std::iter::once(&events.len())) {
+            p.push(events.slice(start, end), &mut out).unwrap();
+            start = end;
+        }
+        p.flush(&mut out);
+        (out, p.stats())
+    };
+    let (out, stats) = run(&[]);
+    assert_eq!(out.len(), 2 + 10 + 2);
+    assert_eq!(stats.windows_skipped, 5000 - 2 - 10);
+    assert_eq!(out[12].t_us, 5_001_000);
+    let (sliced, _) = run(&[1, 100, events.len() / 2, events.len() / 2 + 1]);
+    assert_eq!(sliced, out);
+}
+
+#[test]
 fn random_garbage_never_panics() {
     let mut rng = Pcg64::seed_from_u64(5);
     for drop in [false, true] {
@@ -196,7 +222,7 @@ fn random_garbage_never_panics() {
             let mut b = EventBuffer::new();
             for _ in 0..rng.random_range(0..50) {
                 b.push(blurnav_core::Event {
-                    t_us: rng.random_range(-5_000i64..5_000) * if rng.random_bool(0.01) { i64::MAX / 4000 } else { 1 },
+                    t_us: rng.random_range(-5_000i64..5_000) * if rng.random_bool(0.01) { i64::MAX / 8000 } else { 1 },
                     x: rng.random_range(0..700),
                     y: rng.random_range(0..520),
                     on: rng.random(),

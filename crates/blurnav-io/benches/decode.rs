@@ -1,1 +1,276 @@
-fn main(){}
+//! Decode throughput, single thread, in million events per second, on the
+//! shared recordings repeated to at least 10 M events, against a naive
+//! decoder (per-word `read_exact` through a `BufReader`, events pushed to
+//! a `Vec<Event>`; for AEDAT4 a fresh LZ4 decoder and buffer per packet)
+//! measured in the same run.
+//!
+//! `cargo bench -p blurnav-io --bench decode` prints a summary table first,
+//! then divan's timings. Without `../shared/data` it says so and benches
+//! synthetic data only.
+
+use std::hint::black_box;
+use std::io::{BufReader, Cursor, Read};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use blurnav_core::{Event, EventBuffer};
+use blurnav_io::{EventReader, Format, Metadata};
+
+const MIN_EVENTS: usize = 10_000_000;
+
+fn data_dir() -> Option<PathBuf> {
+    let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
+    d.join("expected.json").is_file().then_some(d)
+}
+
+/// Header bytes and data bytes of a Prophesee raw file.
+fn split_percent_header(bytes: &[u8]) -> (Vec<u8>, Vec<u8>) {
+    let mut at = 0;
+    while bytes.get(at) == Some(&b'%') {
+        let nl = bytes[at..].iter().position(|&b| b == b'\n').map_or(bytes.len(), |p| at + p + 1);
+        let end = &bytes[at..nl] == b"% end\n";
+        at = nl;
+        if end {
+            break;
+        }
+    }
+    (bytes[..at].to_vec(), bytes[at..].to_vec())
+}
+
+struct Case {
+    name: &'static str,
+    format: Format,
+    bytes: Vec<u8>,
+    events: usize,
+}
+
+fn count(bytes: &[u8], format: Format) -> usize {
+    let mut r = EventReader::from_bytes(bytes.to_vec(), Some(format), Path::new("bench")).expect("open");
+    let mut b = EventBuffer::new();
+    let mut n = 0;
+    while r.next_batch(&mut b).expect("decode") {
+        n += b.len();
+    }
+    n
+}
+
+fn repeated_raw(dir: &Path, file: &str, format: Format, name: &'static str) -> Case {
+    let bytes = std::fs::read(dir.join(file)).expect("read");
+    let (head, body) = split_percent_header(&bytes);
+    let per = count(&bytes, format);
+    let reps = MIN_EVENTS.div_ceil(per.max(1));
+    let mut out = head;
+    for _ in 0..reps {
+        out.extend_from_slice(&body);
+    }
+    let events = count(&out, format);
+    Case { name, format, bytes: out, events }
+}
+
+/// The DVXplorer recording's events, repeated (shifted in time), written by
+/// our AEDAT4 writer with LZ4 into memory.
+fn repeated_aedat4(dir: &Path) -> Case {
+    let (meta, ev) = blurnav_io::read_all(&dir.join("aedat4/dvxplorer_lite_tonic.aedat4"), None).expect("read");
+    let reps = MIN_EVENTS.div_ceil(ev.len());
+    let span = ev.t_us[ev.len() - 1] - ev.t_us[0] + 1;
+    let mut sink = Cursor::new(Vec::new());
+    {
+        let boxed: Box<dyn blurnav_io::Sink> = Box::new(&mut sink);
+        let mut w = blurnav_io::EventWriter::to_sink(boxed, Format::Aedat4, &meta, Path::new("mem")).expect("w");
+        let mut shifted = ev.clone();
+        for k in 0..reps as i64 {
+            for (t, t0) in shifted.t_us.iter_mut().zip(&ev.t_us) {
+                *t = t0 + k * span;
+            }
+            w.write_batch(&shifted).expect("write");
+        }
+        w.finish().expect("finish");
+    }
+    let bytes = sink.into_inner();
+    let events = count(&bytes, Format::Aedat4);
+    Case { name: "AEDAT4 (LZ4)", format: Format::Aedat4, bytes, events }
+}
+
+fn cases() -> Vec<Case> {
+    let Some(dir) = data_dir() else {
+        eprintln!("../shared/data is absent: benchmarking synthetic EVT 3.0 only");
+        let mut ev = EventBuffer::new();
+        for i in 0..MIN_EVENTS as i64 {
+            ev.push(Event { t_us: i / 4, x: (i % 1280) as u16, y: (i / 1280 % 720) as u16, on: i % 3 == 0 });
+        }
+        let mut sink = Cursor::new(Vec::new());
+        {
+            let boxed: Box<dyn blurnav_io::Sink> = Box::new(&mut sink);
+            let meta = Metadata::new(Format::Evt3);
+            let mut w = blurnav_io::EventWriter::to_sink(boxed, Format::Evt3, &meta, Path::new("m")).expect("w");
+            w.write_batch(&ev).expect("write");
+            w.finish().expect("finish");
+        }
+        let bytes = sink.into_inner();
+        return vec![Case { name: "EVT 3.0 (synthetic)", format: Format::Evt3, events: count(&bytes, Format::Evt3), bytes }];
+    };
+    vec![
+        repeated_aedat4(&dir),
+        repeated_raw(&dir, "evt3/gen41_evk3_expelliarmus.raw", Format::Evt3, "EVT 3.0"),
+        repeated_raw(&dir, "evt2/gen3_faery.raw", Format::Evt2, "EVT 2.0"),
+    ]
+}
+
+/// Naive decoders: the obvious code, for the ratio.
+fn naive(case: &Case) -> usize {
+    let mut out: Vec<Event> = Vec::new();
+    match case.format {
+        Format::Evt2 => {
+            let (_, body) = split_percent_header(&case.bytes);
+            let mut r = BufReader::new(&body[..]);
+            let mut w = [0u8; 4];
+            let mut high = None;
+            while r.read_exact(&mut w).is_ok() {
+                let w = u32::from_le_bytes(w);
+                match w >> 28 {
+                    k @ (0 | 1) => {
+                        if let Some(h) = high {
+                            out.push(Event {
+                                t_us: h | i64::from((w >> 22) & 63),
+                                x: ((w >> 11) & 2047) as u16,
+                                y: (w & 2047) as u16,
+                                on: k == 1,
+                            });
+                        }
+                    }
+                    8 => high = Some(i64::from(w & 0x0fff_ffff) << 6),
+                    _ => {}
+                }
+            }
+        }
+        Format::Evt3 => {
+            let (_, body) = split_percent_header(&case.bytes);
+            let mut r = BufReader::new(&body[..]);
+            let mut w = [0u8; 2];
+            let (mut started, mut hi, mut base, mut t, mut y, mut bx, mut pol) = (false, 0u32, 0i64, 0i64, 0u16, 0u32, false);
+            while r.read_exact(&mut w).is_ok() {
+                let w = u16::from_le_bytes(w);
+                let p = u32::from(w & 0xfff);
+                let k = w >> 12;
+                if !started {
+                    if k == 8 {
+                        started = true;
+                        hi = p;
+                        base = i64::from(p) << 12;
+                        t = base;
+                    }
+                    continue;
+                }
+                match k {
+                    0 => y = (p & 2047) as u16,
+                    2 => out.push(Event { t_us: t, x: (p & 2047) as u16, y, on: p & 2048 != 0 }),
+                    3 => {
+                        bx = p & 2047;
+                        pol = p & 2048 != 0;
+                    }
+                    4 | 5 => {
+                        let bits = if k == 4 { 12 } else { 8 };
+                        for i in 0..bits {
+                            if p & (1 << i) != 0 {
+                                out.push(Event { t_us: t, x: (bx + i) as u16, y, on: pol });
+                            }
+                        }
+                        bx += bits;
+                    }
+                    6 => t = base | i64::from(p),
+                    8 if p != hi => {
+                        let ov = (base >> 24) + i64::from(p + 2048 <= hi);
+                        hi = p;
+                        base = (ov << 24) | (i64::from(p) << 12);
+                        t = base;
+                    }
+                    _ => {}
+                }
+            }
+        }
+        _ => {
+            // AEDAT4: packet by packet with a fresh decoder and buffer each.
+            let b = &case.bytes;
+            let hlen = u32::from_le_bytes([b[14], b[15], b[16], b[17]]) as usize;
+            let mut at = 18 + hlen;
+            while at + 8 <= b.len() {
+                let size = i32::from_le_bytes([b[at + 4], b[at + 5], b[at + 6], b[at + 7]]) as usize;
+                let Some(payload) = b.get(at + 8..at + 8 + size) else { break };
+                at += 8 + size;
+                let mut plain = Vec::new();
+                if lz4_flex::frame::FrameDecoder::new(payload).read_to_end(&mut plain).is_err() {
+                    break; // the data table at the end is not a packet
+                }
+                let n = u32::from_le_bytes([plain[28], plain[29], plain[30], plain[31]]) as usize;
+                for e in plain[32..32 + 16 * n].chunks_exact(16) {
+                    let mut t = [0u8; 8];
+                    t.copy_from_slice(&e[..8]);
+                    out.push(Event {
+                        t_us: i64::from_le_bytes(t),
+                        x: i16::from_le_bytes([e[8], e[9]]) as u16,
+                        y: i16::from_le_bytes([e[10], e[11]]) as u16,
+                        on: e[12] != 0,
+                    });
+                }
+            }
+        }
+    }
+    out.len()
+}
+
+fn ours(case: &Case) -> usize {
+    let mut r = EventReader::from_source(Box::new(Cursor::new(&case.bytes[..]).clone_into_vec()), Some(case.format), Path::new("bench"))
+        .expect("open");
+    let mut b = EventBuffer::with_capacity(1 << 16);
+    let mut n = 0;
+    while r.next_batch(&mut b).expect("decode") {
+        n += b.len();
+        black_box(&b);
+    }
+    n
+}
+
+trait CloneIntoVec {
+    fn clone_into_vec(self) -> Cursor<Vec<u8>>;
+}
+impl CloneIntoVec for Cursor<&[u8]> {
+    fn clone_into_vec(self) -> Cursor<Vec<u8>> {
+        Cursor::new(self.into_inner().to_vec())
+    }
+}
+
+fn best_mev_s(events: usize, mut f: impl FnMut() -> usize) -> f64 {
+    let mut best = f64::INFINITY;
+    for _ in 0..3 {
+        let t = Instant::now();
+        let n = black_box(f());
+        assert_eq!(n, events);
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    events as f64 / best / 1e6
+}
+
+fn main() {
+    println!("decode throughput, single thread, best of 3 (file bytes in memory):");
+    println!("{:<22} {:>12} {:>12} {:>14} {:>8}", "format", "events", "ours Mev/s", "naive Mev/s", "ratio");
+    for c in cases() {
+        let ours_rate = best_mev_s(c.events, || ours(&c));
+        let naive_rate = best_mev_s(c.events, || naive(&c));
+        println!(
+            "{:<22} {:>12} {:>12.1} {:>14.1} {:>7.2}x",
+            c.name,
+            c.events,
+            ours_rate,
+            naive_rate,
+            ours_rate / naive_rate
+        );
+    }
+    divan::main();
+}
+
+#[divan::bench(sample_count = 5)]
+fn evt3_decode_ours(bencher: divan::Bencher) {
+    let all = cases();
+    let Some(c) = all.iter().find(|c| c.format == Format::Evt3) else { return };
+    bencher.counter(divan::counter::ItemsCount::new(c.events)).bench(|| ours(c));
+}

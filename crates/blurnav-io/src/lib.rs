@@ -32,6 +32,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod aedat2;
 mod aedat4;
 mod dat;
 mod error;
@@ -145,7 +146,11 @@ pub(crate) fn decoder_for(
         Format::Evt2 | Format::Evt21 | Format::Evt3 => evt::open(format, source),
         Format::Dat => dat::open(source),
         Format::Aedat4 => aedat4::open(source),
-        f => Err(Fault::Unsupported { format: f, reason: "reader not written yet".into() }),
+        Format::Aedat2 | Format::Aedat3 => aedat2::open(format, source),
+        Format::Hdf5 => Err(Fault::Unsupported {
+            format,
+            reason: "HDF5 reading is not implemented in this version of blurnav-io".into(),
+        }),
     }
 }
 

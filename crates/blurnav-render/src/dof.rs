@@ -5,7 +5,7 @@
 //! anti-aliased rim so the kernel changes continuously with depth. A pixel
 //! `p` collects the samples whose disc covers it, in two groups:
 //!
-//! * samples clearly in front of `p` (`z_q < 0.9·z_p`) keep their own
+//! * samples clearly in front of `p` (`z_q < 0.7·z_p`) keep their own
 //!   radius: a blurred near trunk spreads over what lies behind it; their
 //!   summed weight is the fraction `α` of `p`'s view they block;
 //! * the rest may spread over `p` by at most `p`'s own radius, so a sharp
@@ -21,7 +21,78 @@ use blurnav_core::Image;
 use rayon::prelude::*;
 
 const TILE: usize = 16;
-const FRONT_RATIO: f32 = 0.9;
+/// A sample is in front of (behind) pixel p when its depth is below
+/// (above) this ratio of p's; a curved trunk seen up close spans ~0.75.
+const FRONT_RATIO: f32 = 0.7;
+const LANES: usize = 8;
+
+/// Maps a thin-lens CoC radius to the radius the discrete gather kernel
+/// needs so that its horizontal variance equals the disc's (`r²/4`).
+///
+/// The gather works on point samples and its kernels are pixel-integrated
+/// (fractional chord ends, soft rims): at radius ½ it is the identity, and
+/// it grows a box-like skirt as the radius grows. Matching second moments
+/// keeps small blurs (f/22's 0.7 px, or 1–2 px near the focus) right
+/// instead of doubling the pixel box.
+#[derive(Debug, Clone)]
+pub(crate) struct RadiusMap {
+    step: f64,
+    table: Vec<f32>,
+}
+
+impl RadiusMap {
+    pub fn new(max_radius_px: f64) -> Self {
+        let step = 1.0 / 32.0;
+        let n = (max_radius_px / step).ceil() as usize + 2;
+        let mut table = Vec::with_capacity(n);
+        for i in 0..n {
+            let r = i as f64 * step;
+            let target = r * r / 4.0;
+            let (mut lo, mut hi) = (0.5f64, r.max(0.5) + 1.0);
+            if kernel_variance(lo) >= target {
+                table.push(0.5);
+                continue;
+            }
+            for _ in 0..40 {
+                let mid = 0.5 * (lo + hi);
+                if kernel_variance(mid) < target { lo = mid } else { hi = mid }
+            }
+            table.push((0.5 * (lo + hi)) as f32);
+        }
+        Self { step, table }
+    }
+
+    /// Gather radius for a thin-lens CoC radius `r` (≥ ½).
+    #[inline]
+    pub fn map(&self, r: f64) -> f32 {
+        let x = (r / self.step).max(0.0);
+        let i = x as usize;
+        if i + 1 >= self.table.len() {
+            return self.table.last().copied().unwrap_or(0.5);
+        }
+        let f = (x - i as f64) as f32;
+        self.table[i] + f * (self.table[i + 1] - self.table[i])
+    }
+}
+
+/// Horizontal variance of the prefix-sum disc kernel of radius `r`.
+fn kernel_variance(r: f64) -> f64 {
+    const G: f64 = 0.288_675_134_594_812_9;
+    let rows = (r + 0.5).floor() as i64;
+    let (mut m0, mut m2) = (0.0, 0.0);
+    for dy in -rows..=rows {
+        let t = dy.unsigned_abs() as f64;
+        let hw = 0.5 * ((r * r - (t - G) * (t - G)).max(0.0).sqrt() + (r * r - (t + G) * (t + G)).max(0.0).sqrt());
+        let kmax = (hw + 0.5).ceil() as i64;
+        for k in -kmax..=kmax {
+            let kf = k as f64;
+            let overlap = ((kf + 0.5).min(hw) - (kf - 0.5).max(-hw)).max(0.0);
+            m0 += overlap;
+            m2 += overlap * kf * kf;
+        }
+    }
+    if m0 > 0.0 { m2 / m0 } else { 0.0 }
+}
 
 /// Scratch reused from frame to frame.
 #[derive(Debug, Default)]
@@ -132,13 +203,17 @@ pub(crate) fn gather(
     });
 }
 
-/// Constant-radius disc: for each row the chord `[x + ½ − hw, x + ½ + hw]`
-/// is integrated exactly (fractional end pixels) from the prefix sums.
+/// Constant-radius disc. Row `dy` gets the chord the disc has on average
+/// over the row's band `[dy − ½, dy + ½]` (two-point Gauss quadrature), so
+/// each row carries the disc's area in it; the chord is integrated exactly
+/// (fractional end pixels) from the prefix sums.
 #[inline]
 fn disc_prefix(sharp: &Image<f32>, prefix: &[f64], r: f32, x: usize, y: usize) -> f32 {
+    const G: f64 = 0.288_675_134_594_812_9; // 1/(2√3)
     let (w, h) = (sharp.width, sharp.height);
     let r = r as f64;
-    let rows = r.floor() as isize;
+    let r2 = r * r;
+    let rows = (r + 0.5).floor() as isize;
     let (mut sum, mut weight) = (0.0f64, 0.0f64);
     let cx = x as f64 + 0.5;
     for dy in -rows..=rows {
@@ -147,7 +222,8 @@ fn disc_prefix(sharp: &Image<f32>, prefix: &[f64], r: f32, x: usize, y: usize) -
             continue;
         }
         let yy = yy as usize;
-        let hw = (r * r - (dy * dy) as f64).max(0.0).sqrt();
+        let t = dy.unsigned_abs() as f64;
+        let hw = 0.5 * ((r2 - (t - G) * (t - G)).max(0.0).sqrt() + (r2 - (t + G) * (t + G)).max(0.0).sqrt());
         let a = (cx - hw).max(0.0);
         let b = (cx + hw).min(w as f64);
         if b <= a {
@@ -156,7 +232,7 @@ fn disc_prefix(sharp: &Image<f32>, prefix: &[f64], r: f32, x: usize, y: usize) -
         let p = &prefix[yy * (w + 1)..(yy + 1) * (w + 1)];
         let row = sharp.row(yy);
         let f = |s: f64| {
-            let i = s.floor() as usize;
+            let i = s as usize; // s ≥ 0: truncation is floor
             if i >= w {
                 p[w]
             } else {
@@ -187,7 +263,10 @@ fn disc_occlusion(
     let rw = (reach + 0.5).ceil() as isize;
     let x0 = (x as isize - rw).max(0) as usize;
     let x1 = (x as isize + rw).min(w as isize - 1) as usize;
-    let (mut wf, mut cf, mut wb, mut cb) = (0.0f32, 0.0f32, 0.0f32, 0.0f32);
+    let zfar = zp / FRONT_RATIO;
+    // Accumulators: front (weight, colour), same layer, behind.
+    let mut acc = [0.0f32; 7];
+    let mut lanes = [[0.0f32; LANES]; 7];
     for dy in -rw..=rw {
         let yy = y as isize + dy;
         if yy < 0 || yy >= h as isize {
@@ -199,26 +278,64 @@ fn disc_occlusion(
         let zs = &depth.data[base + x0..=base + x1];
         let rs = &radius.data[base + x0..=base + x1];
         let ia = &inv_area[base + x0..=base + x1];
-        let mut dx = x0 as f32 - x as f32;
-        for (((&c, &z), &r), &a) in cs.iter().zip(zs).zip(rs).zip(ia) {
-            let d = (dx * dx + dy2).sqrt();
-            dx += 1.0;
-            let front = z < zlim;
-            let reff = if front { r } else { r.min(rp) };
-            let wq = (reff - d + 0.5).clamp(0.0, 1.0) * a;
-            let wfq = if front { wq } else { 0.0 };
-            let wbq = wq - wfq;
-            wf += wfq;
-            cf += wfq * c;
-            wb += wbq;
-            cb += wbq * c;
+        // Eight independent lanes so the compiler can vectorise the sums
+        // (a single float accumulator would serialise them); the order of
+        // additions is fixed, so results stay bit-reproducible.
+        let dx0 = x0 as f32 - x as f32;
+        let n = cs.len();
+        let full = n / LANES * LANES;
+        for k in (0..full).step_by(LANES) {
+            for l in 0..LANES {
+                let dx = dx0 + (k + l) as f32;
+                let t = tap((dx * dx + dy2).sqrt(), cs[k + l], zs[k + l], rs[k + l], ia[k + l], rp, zlim, zfar);
+                for (lane, v) in lanes.iter_mut().zip(t) {
+                    lane[l] += v;
+                }
+            }
+        }
+        for k in full..n {
+            let dx = dx0 + k as f32;
+            let t = tap((dx * dx + dy2).sqrt(), cs[k], zs[k], rs[k], ia[k], rp, zlim, zfar);
+            for (a, v) in acc.iter_mut().zip(t) {
+                *a += v;
+            }
         }
     }
-    let back = if wb > 0.0 { cb / wb } else { sharp.data[i] };
-    if wf > 0.0 {
-        let alpha = wf.min(1.0);
-        alpha * (cf / wf) + (1.0 - alpha) * back
-    } else {
-        back
+    for (a, lane) in acc.iter_mut().zip(&lanes) {
+        *a += lane.iter().sum::<f32>();
     }
+    let [wf, cf, ws, cs, wb, cb, inside] = acc;
+    // Fraction of p's own disc inside the image: coverage sums are
+    // relative to it, so layers do not thin out at the image border.
+    let clip = (inside * inv_area[i]).clamp(1e-6, 1.0);
+    let own = sharp.data[i];
+    let same = if ws > 0.0 { cs / ws } else { own };
+    // The part of p's view its own layer does not fill sees what lies
+    // behind it (the background past a blurred silhouette).
+    let alpha_s = (ws / clip).min(1.0);
+    let layer = if wb > 0.0 { alpha_s * same + (1.0 - alpha_s) * (cb / wb) } else { same };
+    if wf > 0.0 {
+        let alpha_f = (wf / clip).min(1.0);
+        alpha_f * (cf / wf) + (1.0 - alpha_f) * layer
+    } else {
+        layer
+    }
+}
+
+/// One sample's contributions `[front w, front w·c, same w, same w·c,
+/// behind w, behind w·c, p's own disc coverage]` to the pixel at distance `d`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn tap(d: f32, c: f32, z: f32, r: f32, ia: f32, rp: f32, zlim: f32, zfar: f32) -> [f32; 7] {
+    let front = z < zlim;
+    let behind = z > zfar;
+    // Front and same-layer samples spread by their own disc (energy
+    // normalised); samples behind only fill in where p's own layer leaves
+    // a gap, searched within p's own disc.
+    let own = (r - d + 0.5).clamp(0.0, 1.0) * ia;
+    let within_p = (rp - d + 0.5).clamp(0.0, 1.0);
+    let wf = if front { own } else { 0.0 };
+    let ws = if !front && !behind { own } else { 0.0 };
+    let wb = if behind { within_p } else { 0.0 };
+    [wf, wf * c, ws, ws * c, wb, wb * c, within_p]
 }

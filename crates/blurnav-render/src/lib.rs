@@ -94,6 +94,7 @@ pub struct Renderer {
     coc: Image<f32>,
     columns: Vec<(f64, Surface)>,
     dof: dof::DofScratch,
+    radius_map: dof::RadiusMap,
 }
 
 /// Camera basis and intrinsics for one frame.
@@ -131,6 +132,7 @@ impl Renderer {
             coc: Image::default(),
             columns: Vec::new(),
             dof: dof::DofScratch::default(),
+            radius_map: dof::RadiusMap::new(0.5 * config.max_coc_px),
         })
     }
 
@@ -220,13 +222,15 @@ impl Renderer {
                 self.sharp = sharp;
                 let half_cap = 0.5 * self.config.max_coc_px;
                 let lens = &self.lens;
+                let radius_map = &self.radius_map;
                 self.radius.reset(w, h, 0.0);
                 self.radius
                     .data
                     .par_iter_mut()
                     .zip(out.depth_m.data.par_iter())
                     .for_each(|(r, &z)| {
-                        *r = (0.5 * lens.coc_px(z as f64)).clamp(0.5, half_cap) as f32;
+                        let r0 = (0.5 * lens.coc_px(z as f64)).min(half_cap);
+                        *r = radius_map.map(r0);
                     });
                 dof::gather(
                     &self.sharp,

@@ -147,31 +147,28 @@ impl SceneGeom {
         (t_v, s_v)
     }
 
-    /// Intersection with the height field, searched in the slab between
-    /// `z = +a` and `z = −a`: safeguarded Newton (bisection fallback) on
-    /// `g(t) = o.z + t·d.z − h(o + t·d)`, which is positive above the floor.
+    /// Intersection with the height field: two Newton steps on
+    /// `g(t) = o.z + t·d.z − h(o + t·d)` from the `z = 0` plane hit, kept
+    /// inside the slab between `z = ±a` where the root lies. With the
+    /// gentle bumps `validate` allows (slope ≤ 0.5, default 0.09) the first
+    /// step leaves an error ~a·slope² and the second squares it again (µm).
     fn floor_hit(&self, o: DVec3, d: DVec3, t_max: f64) -> Option<f64> {
         let floor = self.floor.as_ref()?;
         let a = self.floor_amp;
+        let t0 = o.z / -d.z;
         if a == 0.0 {
-            let t = o.z / -d.z;
-            return (t < t_max).then_some(t);
+            return (t0 < t_max).then_some(t0);
         }
-        let mut lo = ((o.z - a) / -d.z).max(0.0);
-        let mut hi = (o.z + a) / -d.z;
-        let g = |t: f64| {
+        let lo = ((o.z - a) / -d.z).max(0.0);
+        let hi = (o.z + a) / -d.z;
+        let mut t = t0.clamp(lo, hi);
+        for _ in 0..2 {
             let (h, gx, gy) = floor.height_and_gradient(o.x + t * d.x, o.y + t * d.y);
-            (o.z + t * d.z - h, d.z - gx * d.x - gy * d.y)
-        };
-        let mut t = (o.z / -d.z).clamp(lo, hi);
-        for _ in 0..12 {
-            let (gt, dg) = g(t);
-            if gt.abs() < 1e-6 {
-                break;
+            let g = o.z + t * d.z - h;
+            let dg = d.z - gx * d.x - gy * d.y;
+            if dg < 0.0 {
+                t = (t - g / dg).clamp(lo, hi);
             }
-            if gt > 0.0 { lo = t } else { hi = t }
-            let newton = t - gt / dg;
-            t = if dg < 0.0 && newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
         }
         (t < t_max).then_some(t)
     }
@@ -275,7 +272,13 @@ pub(crate) fn shade(
             let [ku, kv] = tex.texels_per_m;
             let (au, av) = (dpu.dot(f.tu) * ku, dpu.dot(f.tv) * kv);
             let (bu, bv) = (dpv.dot(f.tu) * ku, dpv.dot(f.tv) * kv);
-            let len2 = (au * au + av * av).max(bu * bu + bv * bv);
+            // Footprint axes in texels. Isotropic mip-mapping must pick one
+            // size: the longer axis blurs grazing floors into mush, the
+            // shorter aliases; take the longer one halved (at most one
+            // octave of under-filtering along it) but never below the shorter.
+            let (la, lb) = (au * au + av * av, bu * bu + bv * bv);
+            let (long, short) = if la > lb { (la, lb) } else { (lb, la) };
+            let len2 = (0.25 * long).max(short);
             0.5 * log2_approx(len2.max(1e-12)) + bias
         }
         None => 0.0,

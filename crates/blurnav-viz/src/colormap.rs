@@ -219,7 +219,7 @@ pub fn tone_map_luminance_white(luminance: &Image<f32>, white: f32) -> RgbImage 
 }
 
 /// Brightness of an event pixel with `count` events, on a log scale from
-/// 0.45 (one event) to 1.0 (`saturate` events or more): a single event is
+/// 0.6 (one event) to 1.0 (`saturate` events or more): a single event is
 /// clearly visible on black, and busy pixels stand out without a hot pixel
 /// flattening everything else.
 fn event_brightness(count: u32, saturate: u32) -> f32 {
@@ -230,7 +230,7 @@ fn event_brightness(count: u32, saturate: u32) -> f32 {
         return 1.0;
     }
     let t = ((count as f32).ln() / (saturate as f32).ln()).clamp(0.0, 1.0);
-    0.45 + 0.55 * t
+    0.6 + 0.4 * t
 }
 
 /// The 99th percentile of the non-zero counts (at least 2), where the

@@ -326,7 +326,10 @@ pub fn with_colorbar(image: &RgbImage, bar: &Colorbar) -> RgbImage {
             INK,
             1.0,
         );
-        draw_text(&mut out, &labels[i], (bx + bar_w + 6) as f32, y, &style);
+        // Keep the end labels inside the bar's height.
+        let half = tick_px / 2.0 + 1.0;
+        let ly = y.clamp(band as f32 + half, (band + h) as f32 - half);
+        draw_text(&mut out, &labels[i], (bx + bar_w + 6) as f32, ly, &style);
     }
     if !bar.label.is_empty() {
         let s = TextStyle::new(TITLE_PX * 0.8, INK).anchored(Anchor::TopLeft);

@@ -39,6 +39,7 @@ mod gif;
 mod plot;
 mod rgb;
 mod text;
+mod window;
 
 pub use colormap::{
     Colormap, NAN_COLOUR, OFF_COLOUR, ON_COLOUR, apply_colormap, apply_colormap_into, coc_to_rgb,
@@ -62,3 +63,4 @@ pub use plot::{
 };
 pub use rgb::{Rgb, RgbImage, decode_png, encode_png, save_png};
 pub use text::{Anchor, TextBox, TextStyle, draw_text, text_size};
+pub use window::{PanelScale, WindowView, format_duration_us, upsample_cells, window_triptych};

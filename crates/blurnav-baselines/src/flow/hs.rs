@@ -146,7 +146,11 @@ impl HornSchunck {
 
     /// Flow from `first` to `second` (same size, finite luminance of any
     /// scale: both are divided by `first`'s mean).
-    pub fn compute(&mut self, first: &Image<f32>, second: &Image<f32>) -> Result<(), BaselineError> {
+    pub fn compute(
+        &mut self,
+        first: &Image<f32>,
+        second: &Image<f32>,
+    ) -> Result<(), BaselineError> {
         check_image("first frame", first, first.width, first.height)?;
         check_image("second frame", second, first.width, first.height)?;
         check_finite_frame("first frame", &first.data)?;
@@ -163,7 +167,11 @@ impl HornSchunck {
         let n = first.data.len();
         let mean = first.data.iter().map(|&x| f64::from(x)).sum::<f64>() / n as f64;
         // A black frame has no texture; any scale gives zero flow then.
-        let scale = if mean > 1e-12 { (1.0 / mean) as f32 } else { 1.0 };
+        let scale = if mean > 1e-12 {
+            (1.0 / mean) as f32
+        } else {
+            1.0
+        };
         let (w, h) = (first.width, first.height);
         let level0 = &mut self.levels[0];
         smooth_121(&first.data, scale, w, h, &mut self.tmp, &mut level0.a);
@@ -213,23 +221,19 @@ impl HornSchunck {
 
     /// Size the pyramid for a `w × h` input (no allocation when unchanged).
     fn prepare(&mut self, w: usize, h: usize) {
-        let mut sizes = vec![(w, h)];
-        while sizes.len() < self.config.pyramid_levels as usize {
-            let (pw, ph) = sizes[sizes.len() - 1];
+        let wanted = self.config.pyramid_levels as usize;
+        let level_sizes = std::iter::successors(Some((w, h)), |&(pw, ph)| {
             let (cw, ch) = (pw / 2, ph / 2);
-            if cw.min(ch) < MIN_LEVEL_SIDE_PX {
-                break;
-            }
-            sizes.push((cw, ch));
-        }
-        if self.levels.len() == sizes.len()
-            && self.levels.iter().zip(&sizes).all(|(l, &(sw, sh))| l.w == sw && l.h == sh)
+            (cw.min(ch) >= MIN_LEVEL_SIDE_PX).then_some((cw, ch))
+        })
+        .take(wanted);
+        if self.levels.len() == level_sizes.clone().count()
+            && self.levels.iter().zip(level_sizes.clone()).all(|(l, (sw, sh))| l.w == sw && l.h == sh)
         {
             return;
         }
-        self.levels = sizes
-            .iter()
-            .map(|&(lw, lh)| Level {
+        self.levels = level_sizes
+            .map(|(lw, lh)| Level {
                 w: lw,
                 h: lh,
                 a: vec![0.0; lw * lh],
@@ -281,7 +285,15 @@ fn smooth_121(src: &[f32], scale: f32, w: usize, h: usize, tmp: &mut [f32], dst:
 /// pixel `x` sits at fine `2x + 0.5`): a `cw × ch` level (an odd last row or
 /// column is dropped). The blur keeps textures finer than the coarse grid
 /// from aliasing into false motion at the coarse levels.
-fn pyramid_down(fine: &[f32], fw: usize, fh: usize, cw: usize, ch: usize, tmp: &mut [f32], coarse: &mut [f32]) {
+fn pyramid_down(
+    fine: &[f32],
+    fw: usize,
+    fh: usize,
+    cw: usize,
+    ch: usize,
+    tmp: &mut [f32],
+    coarse: &mut [f32],
+) {
     const K: [f32; 4] = [1.0 / 8.0, 3.0 / 8.0, 3.0 / 8.0, 1.0 / 8.0];
     // Horizontal pass at the coarse columns only: tmp is fh × cw.
     for y in 0..fh {
@@ -420,34 +432,119 @@ fn neighbour_count(x: usize, y: usize, w: usize, h: usize) -> usize {
     usize::from(x > 0) + usize::from(x + 1 < w) + usize::from(y > 0) + usize::from(y + 1 < h)
 }
 
-/// One in-place block-SOR sweep of the Horn–Schunck equations
+/// One red-black block-SOR sweep of the Horn–Schunck equations
 /// `u = ū − ix·(ix·ū + iy·v̄ + c)/(α²·n/4 + ix² + iy²)` (and likewise v),
 /// with ū the mean of the n ≤ 4 neighbours inside the grid: the exact
 /// per-pixel solve of the energy `Σ (ix·u + iy·v + c)² + (α²/4)·Σ_edges
-/// |Δflow|²`, so over-relaxation converges at the borders too.
+/// |Δflow|²`, so over-relaxation converges at the borders too. Red-black
+/// order (all pixels with even `x + y`, then all odd) converges like
+/// Gauss–Seidel but has no dependency between neighbouring updates, so the
+/// loop pipelines; the result does not depend on any thread order.
 fn sor_sweep(level: &mut Level, ix: &[f32], iy: &[f32], c: &[f32], inv_den: &[f32]) {
     let (w, h) = (level.w, level.h);
-    let (u, v) = (&mut level.u, &mut level.v);
-    for y in 0..h {
-        // Missing vertical neighbours point at the pixel itself with weight 0.
-        let (up_w, dn_w) = (f32::from(u8::from(y > 0)), f32::from(u8::from(y + 1 < h)));
-        for x in 0..w {
-            let i = y * w + x;
-            let l = if x > 0 { i - 1 } else { i };
-            let r = if x + 1 < w { i + 1 } else { i };
-            let (lw, rw) = (f32::from(u8::from(x > 0)), f32::from(u8::from(x + 1 < w)));
-            let iu = if y > 0 { i - w } else { i };
-            let id = if y + 1 < h { i + w } else { i };
-            let n = lw + rw + up_w + dn_w;
-            let inv_n = 1.0 / n;
-            let ubar = (lw * u[l] + rw * u[r] + up_w * u[iu] + dn_w * u[id]) * inv_n;
-            let vbar = (lw * v[l] + rw * v[r] + up_w * v[iu] + dn_w * v[id]) * inv_n;
-            let t = (ix[i] * ubar + iy[i] * vbar + c[i]) * inv_den[i];
-            let ugs = ubar - ix[i] * t;
-            let vgs = vbar - iy[i] * t;
-            u[i] += SOR_OMEGA * (ugs - u[i]);
-            v[i] += SOR_OMEGA * (vgs - v[i]);
+    let (u, v) = (&mut level.u[..], &mut level.v[..]);
+    let coef = Coefficients { ix, iy, c, inv_den };
+    for colour in 0..2 {
+        for y in 0..h {
+            let first = (y + colour) % 2;
+            if y == 0 || y + 1 == h || w < 3 {
+                for x in (first..w).step_by(2) {
+                    update_border(u, v, &coef, x, y, w, h);
+                }
+                continue;
+            }
+            if first == 0 {
+                update_border(u, v, &coef, 0, y, w, h);
+            }
+            if (w - 1) % 2 == first {
+                update_border(u, v, &coef, w - 1, y, w, h);
+            }
+            let start = if first == 0 { 2 } else { 1 };
+            update_interior_row(u, v, &coef, y, w, start);
         }
+    }
+}
+
+/// The linearised data term of one warp, per pixel.
+struct Coefficients<'a> {
+    ix: &'a [f32],
+    iy: &'a [f32],
+    c: &'a [f32],
+    inv_den: &'a [f32],
+}
+
+impl Coefficients<'_> {
+    /// The SOR step at pixel `i` given the neighbour means.
+    #[inline(always)]
+    fn step(&self, i: usize, u: f32, v: f32, ubar: f32, vbar: f32) -> (f32, f32) {
+        let (ix, iy) = (self.ix[i], self.iy[i]);
+        let t = (ix * ubar + iy * vbar + self.c[i]) * self.inv_den[i];
+        (
+            u + SOR_OMEGA * (ubar - ix * t - u),
+            v + SOR_OMEGA * (vbar - iy * t - v),
+        )
+    }
+}
+
+/// Update `(x, y)` on the grid's edge: only the neighbours inside count.
+fn update_border(
+    u: &mut [f32],
+    v: &mut [f32],
+    coef: &Coefficients<'_>,
+    x: usize,
+    y: usize,
+    w: usize,
+    h: usize,
+) {
+    let i = y * w + x;
+    let (mut su, mut sv, mut n) = (0.0, 0.0, 0.0);
+    let mut add = |j: usize| {
+        su += u[j];
+        sv += v[j];
+        n += 1.0;
+    };
+    if x > 0 {
+        add(i - 1);
+    }
+    if x + 1 < w {
+        add(i + 1);
+    }
+    if y > 0 {
+        add(i - w);
+    }
+    if y + 1 < h {
+        add(i + w);
+    }
+    if n == 0.0 {
+        return; // a 1×1 grid: nothing to smooth towards
+    }
+    let (nu, nv) = coef.step(i, u[i], v[i], su / n, sv / n);
+    u[i] = nu;
+    v[i] = nv;
+}
+
+/// Update every second pixel of interior row `y` from `start` up to `w − 2`.
+fn update_interior_row(
+    u: &mut [f32],
+    v: &mut [f32],
+    coef: &Coefficients<'_>,
+    y: usize,
+    w: usize,
+    start: usize,
+) {
+    let (u_before, u_rest) = u.split_at_mut(y * w);
+    let (v_before, v_rest) = v.split_at_mut(y * w);
+    let (u_up, v_up) = (&u_before[(y - 1) * w..], &v_before[(y - 1) * w..]);
+    let (u_mid, u_after) = u_rest.split_at_mut(w);
+    let (v_mid, v_after) = v_rest.split_at_mut(w);
+    let (u_dn, v_dn) = (&u_after[..w], &v_after[..w]);
+    let row = y * w;
+    for x in (start..w - 1).step_by(2) {
+        let ubar = 0.25 * (u_mid[x - 1] + u_mid[x + 1] + u_up[x] + u_dn[x]);
+        let vbar = 0.25 * (v_mid[x - 1] + v_mid[x + 1] + v_up[x] + v_dn[x]);
+        let (nu, nv) = coef.step(row + x, u_mid[x], v_mid[x], ubar, vbar);
+        u_mid[x] = nu;
+        v_mid[x] = nv;
     }
 }
 
@@ -474,7 +571,8 @@ mod tests {
                 let mut value = 0.5;
                 for (lambda, theta, phase, amp) in waves {
                     let k = std::f64::consts::TAU / lambda;
-                    value += amp * (k * (px * f64::cos(theta) + py * f64::sin(theta)) + phase).sin();
+                    value +=
+                        amp * (k * (px * f64::cos(theta) + py * f64::sin(theta)) + phase).sin();
                 }
                 *img.at_mut(x, y) = value as f32;
             }
@@ -521,7 +619,10 @@ mod tests {
         let (max_err, mean_err) = interior_error(&hs, (-6.4, 4.2), 12);
         assert!(max_err < 0.1, "max error {max_err} px, mean {mean_err}");
         // Without the pyramid the linearisation reaches 7 px only in places.
-        let one_level = HornSchunckConfig { pyramid_levels: 1, ..HornSchunckConfig::default() };
+        let one_level = HornSchunckConfig {
+            pyramid_levels: 1,
+            ..HornSchunckConfig::default()
+        };
         let mut flat = HornSchunck::new(one_level).unwrap();
         flat.compute(&a, &b).unwrap();
         let (flat_max, flat_mean) = interior_error(&flat, (-6.4, 4.2), 12);
@@ -539,7 +640,12 @@ mod tests {
         let ptr = hs.flow_u().as_ptr();
         hs.compute(&a, &a).unwrap();
         assert_eq!(ptr, hs.flow_u().as_ptr(), "reallocated");
-        assert!(hs.flow_u().iter().chain(hs.flow_v()).all(|f| f.abs() < 1e-6));
+        assert!(
+            hs.flow_u()
+                .iter()
+                .chain(hs.flow_v())
+                .all(|f| f.abs() < 1e-6)
+        );
     }
 
     #[test]
@@ -556,9 +662,18 @@ mod tests {
             hs.compute(&a, &Image::new(8, 16, 1.0)),
             Err(BaselineError::SizeMismatch { .. })
         ));
-        let bad = HornSchunckConfig { iterations_per_warp: 0, ..HornSchunckConfig::default() };
-        assert_eq!(HornSchunck::new(bad).unwrap_err().field, "iterations_per_warp");
-        let bad = HornSchunckConfig { smoothness: 0.0, ..HornSchunckConfig::default() };
+        let bad = HornSchunckConfig {
+            iterations_per_warp: 0,
+            ..HornSchunckConfig::default()
+        };
+        assert_eq!(
+            HornSchunck::new(bad).unwrap_err().field,
+            "iterations_per_warp"
+        );
+        let bad = HornSchunckConfig {
+            smoothness: 0.0,
+            ..HornSchunckConfig::default()
+        };
         assert_eq!(HornSchunck::new(bad).unwrap_err().field, "smoothness");
     }
 }

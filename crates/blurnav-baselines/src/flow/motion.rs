@@ -24,7 +24,11 @@ pub(crate) fn body_to_camera(v: DVec3) -> DVec3 {
 impl BodyMotion {
     /// The constant-rate motion that takes the camera from `prev` to `next`
     /// in `dt_s` seconds (the rotation's axis-angle divided by `dt_s`).
-    pub fn from_poses(prev: &CameraPose, next: &CameraPose, dt_s: f64) -> Result<Self, BaselineError> {
+    pub fn from_poses(
+        prev: &CameraPose,
+        next: &CameraPose,
+        dt_s: f64,
+    ) -> Result<Self, BaselineError> {
         check_dt(dt_s)?;
         let r_prev = prev.body_to_world();
         let world_step = next.position_m - prev.position_m;
@@ -92,10 +96,17 @@ mod tests {
         let fwd = DVec3::new(0.5f64.cos(), 0.5f64.sin(), 0.0);
         let next = CameraPose::level(prev.position_m + fwd * dt, 0.5 + 0.8 * dt);
         let m = BodyMotion::from_poses(&prev, &next, dt).unwrap();
-        assert!((m.velocity_mps - DVec3::X).length() < 1e-9, "{:?}", m.velocity_mps);
+        assert!(
+            (m.velocity_mps - DVec3::X).length() < 1e-9,
+            "{:?}",
+            m.velocity_mps
+        );
         assert!((m.angular_velocity_radps - DVec3::new(0.0, 0.0, 0.8)).length() < 1e-9);
         // Nose up = negative body-y rate.
-        let up = CameraPose { pitch_rad: 0.01, ..prev };
+        let up = CameraPose {
+            pitch_rad: 0.01,
+            ..prev
+        };
         let m = BodyMotion::from_poses(&prev, &up, dt).unwrap();
         assert!((m.angular_velocity_radps - DVec3::new(0.0, -0.2, 0.0)).length() < 1e-9);
         assert!(BodyMotion::from_poses(&prev, &next, 0.0).is_err());
@@ -104,7 +115,10 @@ mod tests {
     #[test]
     fn camera_rotation_moves_points_as_the_pose_does() {
         // Turning left, a point straight ahead ends up to the right.
-        let m = BodyMotion { angular_velocity_radps: DVec3::new(0.0, 0.0, 1.0), ..BodyMotion::default() };
+        let m = BodyMotion {
+            angular_velocity_radps: DVec3::new(0.0, 0.0, 1.0),
+            ..BodyMotion::default()
+        };
         let r = m.camera_rotation(0.1);
         let after = r.transpose() * DVec3::new(0.0, 0.0, 1.0);
         assert!(after.x > 0.09 && after.x < 0.1, "{after}");
@@ -113,6 +127,9 @@ mod tests {
         let world = DVec3::new(3.0, 0.0, 0.0);
         let via_pose = next.world_to_camera(world);
         let via_rot = r.transpose() * prev.world_to_camera(world);
-        assert!((via_pose - via_rot).length() < 1e-12, "{via_pose} vs {via_rot}");
+        assert!(
+            (via_pose - via_rot).length() < 1e-12,
+            "{via_pose} vs {via_rot}"
+        );
     }
 }

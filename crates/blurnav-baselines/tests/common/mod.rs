@@ -17,6 +17,8 @@ pub struct Plane {
     pub axes: [DVec3; 2],
     /// Texture wavelengths are multiplied by this (metres per unit).
     pub texture_scale_m: f64,
+    /// Half-extent along `axes[0]` from `origin_m`, metres (∞: unbounded).
+    pub half_width_m: f64,
 }
 
 impl Plane {
@@ -30,6 +32,19 @@ impl Plane {
             normal,
             axes: [along, DVec3::Z],
             texture_scale_m,
+            half_width_m: f64::INFINITY,
+        }
+    }
+
+    /// A vertical board facing the camera at world `x = x0`, centred at
+    /// world `y = y0`, `2·half_width_m` wide (a stand-in for a trunk).
+    pub fn board(x0_m: f64, y0_m: f64, half_width_m: f64, texture_scale_m: f64) -> Self {
+        Self {
+            origin_m: DVec3::new(x0_m, y0_m, 0.0),
+            normal: DVec3::X,
+            axes: [DVec3::Y, DVec3::Z],
+            texture_scale_m,
+            half_width_m,
         }
     }
 }
@@ -70,10 +85,11 @@ pub fn render(lens: &ThinLens, pose: &CameraPose, planes: &[Plane]) -> (Image<f3
                     continue;
                 }
                 let t = p.normal.dot(p.origin_m - pose.position_m) / denom;
-                if t > 0.0 && t < best {
+                let hit = pose.position_m + dir * t - p.origin_m;
+                let along = hit.dot(p.axes[0]);
+                if t > 0.0 && t < best && along.abs() <= p.half_width_m {
                     best = t;
-                    let hit = pose.position_m + dir * t - p.origin_m;
-                    value = texture(hit.dot(p.axes[0]), hit.dot(p.axes[1]), p.texture_scale_m);
+                    value = texture(along, hit.dot(p.axes[1]), p.texture_scale_m);
                 }
             }
             *lum.at_mut(x, y) = value as f32;

@@ -85,7 +85,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         if r.success { "SUCCESS" } else { "FAILURE" }
     );
     println!(
-        "  path length      {:.2} m (straight line {:.2} m, +{:.1} %)",
+        "  path length      {:.2} m (straight line {:.2} m, {:+.1} %)",
         r.path_length_m,
         r.straight_line_m,
         100.0 * (r.path_length_m / r.straight_line_m - 1.0)
@@ -99,7 +99,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "  events/step      mean {:.0}, median {:.0}",
         r.events_per_step_mean, r.events_per_step_median
     );
-    println!("  wall time        {:.1} s", t.wall_s);
+    println!(
+        "  wall time        {:.1} s (render {:.1} s, emulate {:.1} s, perceive {:.2} s, fly {:.2} s)",
+        t.wall_s, t.render_s, t.emulate_s, t.perceive_s, t.control_s
+    );
     println!("  wrote            {}", args.out.join("summary.json").display());
     Ok(())
 }

@@ -193,6 +193,7 @@ impl Aedat4Decoder {
         Ok(())
     }
 
+    /// `pos`: the payload offset, which is what the table's ByteOffset holds.
     fn skip_by_table(&self, pos: u64) -> bool {
         let Some((t0, t1)) = self.window else { return false };
         match self.table.binary_search_by_key(&(pos as i64), |e| e.byte_offset) {
@@ -265,7 +266,7 @@ impl Decoder for Aedat4Decoder {
                 ));
             }
             self.pos = at + 8 + size as u64;
-            if Some(stream) != self.event_stream || self.skip_by_table(at) {
+            if Some(stream) != self.event_stream || self.skip_by_table(at + 8) {
                 self.src.seek_relative(i64::from(size))?;
                 continue;
             }

@@ -135,7 +135,8 @@ impl Aedat4Encoder {
         self.sink.write_all(&size.to_le_bytes())?;
         self.sink.write_all(&self.packed)?;
         self.table.push(PacketEntry {
-            byte_offset: self.pos as i64,
+            // DV's ByteOffset is the payload's offset, past the 8-byte packet header.
+            byte_offset: self.pos as i64 + 8,
             stream_id: 0,
             size,
             num_elements: n as i64,
