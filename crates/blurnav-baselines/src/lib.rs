@@ -1,7 +1,7 @@
 //! # blurnav-baselines
 //!
 //! The obstacle maps the benchmark's baseline methods feed to the shared
-//! policy. Every method ends in the same thing: an [`Image<u8>`] at the
+//! policy. Every method ends in the same thing: an [`Image<u8>`](blurnav_core::Image) at the
 //! camera's resolution, 1 = near obstacle, 0 = free. They differ only in
 //! where "near" comes from:
 //!
@@ -21,7 +21,7 @@
 //!   input and output conventions in `OnnxDepthConfig`.
 //!
 //! Each takes a serde config (`validate()` names the bad field), is built
-//! once for a [`ThinLens`], and then `compute`s into a caller-owned mask,
+//! once for a [`ThinLens`](blurnav_core::ThinLens), and then `compute`s into a caller-owned mask,
 //! reusing its buffers from step to step.
 //!
 //! ```

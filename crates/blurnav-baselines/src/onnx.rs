@@ -183,6 +183,34 @@ impl OnnxDepthConfig {
 /// as inverse depth; resample that to the camera resolution; threshold.
 /// Non-finite outputs (and non-positive depths) count as obstacles. Our
 /// buffers are reused; tract allocates its own tensors inside each run.
+///
+/// ```
+/// use blurnav_baselines::{OnnxDepth, OnnxDepthConfig};
+/// use blurnav_core::{Image, ThinLens};
+///
+/// // The test model: inverse depth = 1 / (input + 0.1), 32×24 input; fed
+/// // plain luminance (no sRGB curve, no ImageNet normalisation).
+/// let config = OnnxDepthConfig {
+///     model_path: concat!(env!("CARGO_MANIFEST_DIR"), "/testdata/tiny_inverse_luminance_nchw.onnx").into(),
+///     input_width_px: 32,
+///     input_height_px: 24,
+///     srgb_encode: false,
+///     mean: [0.0; 3],
+///     std: [1.0; 3],
+///     top_fraction: 0.5,
+///     ..OnnxDepthConfig::default()
+/// };
+/// let lens = ThinLens { width_px: 64, height_px: 48, ..ThinLens::default() };
+/// let mut onnx = OnnxDepth::new(&config, &lens)?;
+/// let mut frame = Image::new(64, 48, 0.9f32);
+/// for y in 0..48 {
+///     frame.row_mut(y)[..32].fill(0.05); // dark = "near" for this model
+/// }
+/// let mut mask = Image::default();
+/// onnx.compute(&frame, &mut mask)?;
+/// assert_eq!((*mask.at(5, 10), *mask.at(60, 10)), (1, 0));
+/// # Ok::<(), blurnav_baselines::BaselineError>(())
+/// ```
 #[derive(Debug, Clone)]
 pub struct OnnxDepth {
     config: OnnxDepthConfig,

@@ -96,32 +96,53 @@ fn expansion_gives_inverse_depth_and_ordering() {
 }
 
 /// A 0.5 m wide board 1.2 m ahead and 0.45 m to the left, in front of a
-/// wall at 6 m: the flow mask finds the board (most of it, away from its
-/// edges, where the smoothness term blends it with the wall) and leaves
-/// the wall free.
+/// wall at 6 m: the flow mask finds the board (away from its edges, where
+/// the smoothness term blends it with the wall) and leaves the wall free,
+/// flying forward (focus of expansion in the image), sideways (none) or
+/// obliquely (focus of expansion on the board's side).
 #[test]
 fn finds_a_near_board_in_front_of_a_far_wall() {
+    for velocity in [DVec3::X, DVec3::Y, DVec3::new(0.8, 0.3, 0.0)] {
+        board_case(velocity);
+    }
+}
+
+fn board_case(v: DVec3) {
     let lens = ThinLens::default().with_f_number(22.0);
     let pose = CameraPose::level(DVec3::new(0.0, 0.0, 1.0), 0.0);
-    let scene = [Plane::board(1.2, 0.45, 0.25, 0.6), Plane::wall(6.0, 0.0, 4.0)];
-    let (a, b, next, _) = two_frames(&lens, &pose, DVec3::X, 0.0, DT_S, &scene);
+    let scene = [
+        Plane::board(1.2, 0.45, 0.25, 0.6),
+        Plane::wall(6.0, 0.0, 4.0),
+    ];
+    let (a, b, next, _) = two_frames(&lens, &pose, v, 0.0, DT_S, &scene);
     let (_, depth_b) = common::render(&lens, &next, &scene);
-    let mut flow = FlowObstacles::new(&FlowConfig::default(), &lens).unwrap();
+    let mut flow = FlowObstacles::new(&FlowConfig::default(), &lens).expect("valid config");
     let mut mask = Image::default();
-    flow.compute(&a, &b, &motion(&pose, &next, DT_S), DT_S, &mut mask).unwrap();
-    let gt = GtDepthObstacles::new(&GtDepthConfig::default(), &lens).unwrap();
+    flow.compute(&a, &b, &motion(&pose, &next, DT_S), DT_S, &mut mask)
+        .expect("valid inputs");
+    let gt = GtDepthObstacles::new(&GtDepthConfig::default(), &lens).expect("valid config");
     let mut gt_mask = Image::default();
-    gt.compute(&depth_b, &mut gt_mask).unwrap();
+    gt.compute(&depth_b, &mut gt_mask).expect("valid inputs");
     // Columns the board covers (ground truth), and a margin of 12 px.
     let board_cols: Vec<usize> = (0..640).filter(|&x| *gt_mask.at(x, 240) == 1).collect();
     let (left, right) = (board_cols[0], board_cols[board_cols.len() - 1]);
-    assert!(left < 60 && right > 120 && right < 300, "board spans {left}..{right}");
+    assert!(
+        right > 120 && right < 300,
+        "{v}: board spans {left}..{right}"
+    );
+    // The focus of expansion (body +y is image left), where parallax
+    // vanishes; far outside the image when flying sideways.
+    let foe_x = if v.x > 0.0 {
+        320.0 - lens.focal_length_px() * v.y / v.x
+    } else {
+        -1e9
+    };
     let (mut hit, mut inside) = (0, 0);
     let (mut false_alarm, mut outside) = (0, 0);
     for y in 40..440 {
         for x in 0..640 {
             let near_edge = x + 12 > left && x < right + 12 && !(x > left + 12 && x + 12 < right);
-            let near_foe = (x as f64 - 320.0).hypot(y as f64 - 240.0) < 30.0;
+            let near_foe = (x as f64 - foe_x).hypot(y as f64 - 240.0) < 30.0;
             if near_edge || near_foe {
                 continue;
             }
@@ -136,8 +157,14 @@ fn finds_a_near_board_in_front_of_a_far_wall() {
     }
     let recall = hit as f64 / inside as f64;
     let false_rate = false_alarm as f64 / outside as f64;
-    assert!(recall > 0.9, "board found on {recall:.3} of its pixels");
-    assert!(false_rate < 0.05, "wall marked near on {false_rate:.3} of its pixels");
+    assert!(
+        recall > 0.9,
+        "{v}: board found on {recall:.3} of its pixels"
+    );
+    assert!(
+        false_rate < 0.05,
+        "{v}: wall marked near on {false_rate:.3} of its pixels"
+    );
 }
 
 fn obstacle_share(mask: &Image<u8>) -> f64 {

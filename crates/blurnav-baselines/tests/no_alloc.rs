@@ -39,13 +39,20 @@ fn allocations_during(f: impl FnOnce()) -> usize {
 
 #[test]
 fn steps_after_the_first_do_not_allocate() {
-    let lens = ThinLens { width_px: 160, height_px: 120, ..ThinLens::default() };
+    let lens = ThinLens {
+        width_px: 160,
+        height_px: 120,
+        ..ThinLens::default()
+    };
     let mut a = Image::new(160, 120, 0.0f32);
     for (i, v) in a.data.iter_mut().enumerate() {
         *v = 0.5 + 0.2 * ((i % 160) as f32 * 0.3).sin() * ((i / 160) as f32 * 0.2).cos();
     }
     let b = a.clone();
-    let motion = BodyMotion { velocity_mps: DVec3::X, ..BodyMotion::default() };
+    let motion = BodyMotion {
+        velocity_mps: DVec3::X,
+        ..BodyMotion::default()
+    };
     let mut flow = FlowObstacles::new(&FlowConfig::default(), &lens).unwrap();
     let gt = GtDepthObstacles::new(&GtDepthConfig::default(), &lens).unwrap();
     let depth = Image::new(160, 120, 3.0f32);

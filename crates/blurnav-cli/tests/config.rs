@@ -20,15 +20,31 @@ fn check(dir: &Path, name: &str, text: &str) -> Output {
 #[test]
 fn printed_defaults_pass_the_check() {
     let out = blurnav(&["config", "--print-defaults"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = String::from_utf8(out.stdout).expect("utf-8");
-    for section in ["[camera]", "[scene]", "[render]", "[esim]", "[perception]", "[flight]", "[trial]"] {
+    for section in [
+        "[camera]",
+        "[scene]",
+        "[render]",
+        "[esim]",
+        "[perception]",
+        "[flight]",
+        "[trial]",
+    ] {
         assert!(text.contains(section), "{section} missing");
     }
     assert!(text.contains("f_number = 1.6"), "{text}");
     let dir = tempfile::tempdir().expect("tempdir");
     let out = check(dir.path(), "defaults.toml", &text);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(String::from_utf8_lossy(&out.stdout).contains("ok"));
 }
 
@@ -36,11 +52,31 @@ fn printed_defaults_pass_the_check() {
 fn bad_files_are_rejected_naming_the_field() {
     let dir = tempfile::tempdir().expect("tempdir");
     for (name, text, field) in [
-        ("n_zero.toml", "[camera]\nf_number = 0.0\n", "camera.f_number"),
-        ("n_negative.toml", "[camera]\nf_number = -2.0\n", "camera.f_number"),
-        ("zf_below_f.toml", "[camera]\nfocus_distance_m = 0.035\n", "camera.focus_distance_m"),
-        ("zero_width.toml", "[camera]\nwidth_px = 0\n", "camera.width_px"),
-        ("zero_height.toml", "[camera]\nheight_px = 0\n", "camera.height_px"),
+        (
+            "n_zero.toml",
+            "[camera]\nf_number = 0.0\n",
+            "camera.f_number",
+        ),
+        (
+            "n_negative.toml",
+            "[camera]\nf_number = -2.0\n",
+            "camera.f_number",
+        ),
+        (
+            "zf_below_f.toml",
+            "[camera]\nfocus_distance_m = 0.035\n",
+            "camera.focus_distance_m",
+        ),
+        (
+            "zero_width.toml",
+            "[camera]\nwidth_px = 0\n",
+            "camera.width_px",
+        ),
+        (
+            "zero_height.toml",
+            "[camera]\nheight_px = 0\n",
+            "camera.height_px",
+        ),
         ("unknown.toml", "[camera]\naperture = 2.0\n", "aperture"),
         ("unknown_section.toml", "[lens]\nf_number = 2.0\n", "lens"),
         ("syntax.toml", "[camera\n", "camera"),
@@ -49,7 +85,10 @@ fn bad_files_are_rejected_naming_the_field() {
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(1), "{name}: {stderr}");
         assert!(stderr.contains(field), "{name}: {stderr}");
-        assert!(stderr.contains(name), "{name}: the error should name the file: {stderr}");
+        assert!(
+            stderr.contains(name),
+            "{name}: the error should name the file: {stderr}"
+        );
         assert!(!stderr.contains("panicked"), "{name}: {stderr}");
     }
     let out = blurnav(&["config", "--check", "/nonexistent/blurnav.toml"]);

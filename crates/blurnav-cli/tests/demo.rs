@@ -38,7 +38,10 @@ fn demo(config: &Path, out: &Path, threads: &str) -> Output {
 fn reproducible_part(summary: &str) -> String {
     let mut v: serde_json::Value = serde_json::from_str(summary).expect("summary.json parses");
     let obj = v.as_object_mut().expect("summary is an object");
-    assert!(obj.remove("timing").is_some(), "summary has a timing section");
+    assert!(
+        obj.remove("timing").is_some(),
+        "summary has a timing section"
+    );
     serde_json::to_string_pretty(&v).expect("re-serialise")
 }
 
@@ -51,27 +54,46 @@ fn demo_writes_files_and_is_identical_on_one_and_two_threads() {
     for (out, threads) in [(&out1, "1"), (&out2, "2")] {
         let o = demo(&config, out, threads);
         let stdout = String::from_utf8_lossy(&o.stdout);
-        assert!(o.status.success(), "{}\n{stdout}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            o.status.success(),
+            "{}\n{stdout}",
+            String::from_utf8_lossy(&o.stderr)
+        );
         for word in ["path length", "steps", "perception/step", "events/step"] {
             assert!(stdout.contains(word), "{word} missing from\n{stdout}");
         }
         assert!(out.join("trajectory.png").is_file());
-        let frames = std::fs::read_dir(out.join("frames")).expect("frames/").count();
+        let frames = std::fs::read_dir(out.join("frames"))
+            .expect("frames/")
+            .count();
         assert!(frames >= 1, "no triptychs written");
     }
     let s1 = std::fs::read_to_string(out1.join("summary.json")).expect("summary 1");
     let s2 = std::fs::read_to_string(out2.join("summary.json")).expect("summary 2");
     // Byte for byte up to the timing section (the last one), and equal as
     // JSON without it.
-    let cut = |s: &str| s.find("\"timing\"").map(|i| s[..i].to_owned()).expect("timing key");
-    assert_eq!(cut(&s1), cut(&s2), "summary.json differs between 1 and 2 threads");
+    let cut = |s: &str| {
+        s.find("\"timing\"")
+            .map(|i| s[..i].to_owned())
+            .expect("timing key")
+    };
+    assert_eq!(
+        cut(&s1),
+        cut(&s2),
+        "summary.json differs between 1 and 2 threads"
+    );
     assert_eq!(reproducible_part(&s1), reproducible_part(&s2));
     // Every parameter used is recorded.
     let v: serde_json::Value = serde_json::from_str(&s1).expect("parse");
     assert_eq!(v["config"]["camera"]["width_px"], 160);
     assert_eq!(v["config"]["trial"]["seed"], 5);
     assert!(v["result"]["steps"].as_u64().expect("steps") > 0);
-    assert!(v["timing"]["perception_us_median"].as_f64().expect("median") > 0.0);
+    assert!(
+        v["timing"]["perception_us_median"]
+            .as_f64()
+            .expect("median")
+            > 0.0
+    );
     // A different seed gives a different forest.
     let o = Command::new(env!("CARGO_BIN_EXE_blurnav"))
         .args(["demo", "--quiet", "--seed", "6", "--config"])
@@ -90,7 +112,10 @@ fn demo_rejects_a_bad_config_naming_the_field() {
     let dir = tempfile::tempdir().expect("tempdir");
     for (text, field) in [
         ("[camera]\nf_number = -1.0\n", "camera.f_number"),
-        ("[camera]\nfocus_distance_m = 0.01\n", "camera.focus_distance_m"),
+        (
+            "[camera]\nfocus_distance_m = 0.01\n",
+            "camera.focus_distance_m",
+        ),
         ("[camera]\nwidth_px = 0\n", "camera.width_px"),
         ("[trial]\nspeed = 3.0\n", "speed"),
     ] {
@@ -101,6 +126,9 @@ fn demo_rejects_a_bad_config_naming_the_field() {
         assert_eq!(o.status.code(), Some(1), "{stderr}");
         assert!(stderr.contains(field), "{stderr}");
         assert!(!stderr.contains("panicked"), "{stderr}");
-        assert!(!dir.path().join("never").exists(), "nothing written for a bad config");
+        assert!(
+            !dir.path().join("never").exists(),
+            "nothing written for a bad config"
+        );
     }
 }

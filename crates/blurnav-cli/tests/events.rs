@@ -37,7 +37,12 @@ fn blurnav(args: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
-fn library_events(frames: &[Image<f32>], times: &[i64], cfg: &EsimConfig, seed: u64) -> EventBuffer {
+fn library_events(
+    frames: &[Image<f32>],
+    times: &[i64],
+    cfg: &EsimConfig,
+    seed: u64,
+) -> EventBuffer {
     let mut sim = EventSimulator::new(W, H, cfg, seed).unwrap();
     let mut out = EventBuffer::new();
     sim.reset(&frames[0], times[0]).unwrap();
@@ -78,7 +83,10 @@ fn csv_output_matches_the_library() {
         assert_eq!(r[3] == 1, e.on);
     }
     let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(stdout.contains(&format!("{} events written", want.len())), "{stdout}");
+    assert!(
+        stdout.contains(&format!("{} events written", want.len())),
+        "{stdout}"
+    );
 }
 
 #[test]
@@ -89,7 +97,11 @@ fn npy_output_with_timestamps_and_config() {
     let times = [10i64, 1010, 1500, 2900, 4000, 4100];
     std::fs::write(&ts, times.map(|t| t.to_string()).join("\n")).unwrap();
     let cfg_path = dir.path().join("esim.toml");
-    std::fs::write(&cfg_path, "[camera]\nf_number = 2.0\n[esim]\ncontrast_threshold_on = 0.3\n").unwrap();
+    std::fs::write(
+        &cfg_path,
+        "[camera]\nf_number = 2.0\n[esim]\ncontrast_threshold_on = 0.3\n",
+    )
+    .unwrap();
     let out = dir.path().join("ev.npy");
     let o = blurnav(&[
         "--frames",
@@ -124,28 +136,62 @@ fn bad_input_is_reported_with_the_file() {
     // Non-monotonic timestamps.
     let ts = dir.path().join("t.txt");
     std::fs::write(&ts, "0\n100\n200\n150\n300\n400\n").unwrap();
-    let o = blurnav(&["--frames", d, "--timestamps", ts.to_str().unwrap(), "--out", out]);
+    let o = blurnav(&[
+        "--frames",
+        d,
+        "--timestamps",
+        ts.to_str().unwrap(),
+        "--out",
+        out,
+    ]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && err.contains("t.txt:4"), "{err}");
 
     // Unknown config field.
     let cfg = dir.path().join("bad.toml");
     std::fs::write(&cfg, "[esim]\ncontrast_treshold_on = 0.3\n").unwrap();
-    let o = blurnav(&["--frames", d, "--fps", "100", "--config", cfg.to_str().unwrap(), "--out", out]);
+    let o = blurnav(&[
+        "--frames",
+        d,
+        "--fps",
+        "100",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        out,
+    ]);
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && err.contains("contrast_treshold_on") && err.contains("bad.toml"), "{err}");
+    assert!(
+        !o.status.success() && err.contains("contrast_treshold_on") && err.contains("bad.toml"),
+        "{err}"
+    );
 
     // Invalid value names the field.
     std::fs::write(&cfg, "[esim]\nthreshold_sigma = -1.0\n").unwrap();
-    let o = blurnav(&["--frames", d, "--fps", "100", "--config", cfg.to_str().unwrap(), "--out", out]);
+    let o = blurnav(&[
+        "--frames",
+        d,
+        "--fps",
+        "100",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        out,
+    ]);
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && err.contains("esim.threshold_sigma"), "{err}");
+    assert!(
+        !o.status.success() && err.contains("esim.threshold_sigma"),
+        "{err}"
+    );
 
     // A frame of another size, then an unreadable one.
     write_grey_png(&dir.path().join("img6.png"), &Image::new(W, H + 2, 0.5)).unwrap();
     let o = blurnav(&["--frames", d, "--fps", "100", "--out", out]);
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && err.contains("img6.png") && err.contains("40×32"), "{err}");
+    assert!(
+        !o.status.success() && err.contains("img6.png") && err.contains("40×32"),
+        "{err}"
+    );
     std::fs::write(dir.path().join("img6.png"), b"\x89PNG garbage").unwrap();
     let o = blurnav(&["--frames", d, "--fps", "100", "--out", out]);
     let err = String::from_utf8_lossy(&o.stderr);

@@ -1,4 +1,5 @@
 //! End to end: `blurnav perceive FILE` replays a recording into a command CSV.
+#![allow(clippy::unwrap_used)] // test helpers: a panic is the failure report
 
 use std::path::Path;
 use std::process::Command;
@@ -14,10 +15,20 @@ fn recording() -> EventBuffer {
         for y in 0..480u16 {
             for x in (200..300u16).step_by(4) {
                 let h = (u32::from(x) * 7919 + u32::from(y) * 104_729 + k as u32 * 13) % 1000;
-                events.push(Event { t_us: 10_000 + 1000 * k + i64::from(h), x, y, on: h % 2 == 0 });
+                events.push(Event {
+                    t_us: 10_000 + 1000 * k + i64::from(h),
+                    x,
+                    y,
+                    on: h.is_multiple_of(2),
+                });
             }
             let x = ((u32::from(y) * 37 + k as u32 * 101) % 640) as u16;
-            events.push(Event { t_us: 10_000 + 1000 * k + i64::from(y), x, y, on: true });
+            events.push(Event {
+                t_us: 10_000 + 1000 * k + i64::from(y),
+                x,
+                y,
+                on: true,
+            });
         }
     }
     events.sort_by_key(|e| e.t_us);
@@ -35,7 +46,13 @@ fn blurnav(args: &[&str]) -> std::process::Output {
 fn write_text(path: &Path, events: &EventBuffer) {
     let mut s = String::from("# width 640\n# height 480\n");
     for e in events.iter() {
-        s += &format!("{:.6} {} {} {}\n", e.t_us as f64 * 1e-6, e.x, e.y, u8::from(e.on));
+        s += &format!(
+            "{:.6} {} {} {}\n",
+            e.t_us as f64 * 1e-6,
+            e.x,
+            e.y,
+            u8::from(e.on)
+        );
     }
     std::fs::write(path, s).unwrap();
 }
@@ -49,7 +66,11 @@ fn replays_a_recording_into_a_command_csv() {
     blurnav_io::write_all(&input, Some(Format::Evt3), &meta, &events).unwrap();
     let csv = dir.path().join("commands.csv");
     let out = blurnav(&[input.to_str().unwrap(), "--out", csv.to_str().unwrap()]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("5 windows"), "{stderr}");
 
@@ -58,15 +79,23 @@ fn replays_a_recording_into_a_command_csv() {
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     assert_eq!(header[0], "t_us");
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
-    let rows: Vec<Vec<String>> = lines.map(|l| l.split(',').map(String::from).collect()).collect();
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
     assert_eq!(rows.len(), 5);
     let mut total = 0;
     for (k, r) in rows.iter().enumerate() {
         assert_eq!(r.len(), header.len());
-        assert_eq!(r[col("t_us")].parse::<i64>().unwrap(), 11_000 + 1000 * k as i64);
+        assert_eq!(
+            r[col("t_us")].parse::<i64>().unwrap(),
+            11_000 + 1000 * k as i64
+        );
         total += r[col("events_in_window")].parse::<usize>().unwrap();
         // The trunk is left of centre: steer right (negative yaw, negative v_y).
-        assert!(r[col("target_yaw_rad")].parse::<f64>().unwrap() < -0.1, "{r:?}");
+        assert!(
+            r[col("target_yaw_rad")].parse::<f64>().unwrap() < -0.1,
+            "{r:?}"
+        );
         assert!(r[col("vy_mps")].parse::<f64>().unwrap() < 0.0, "{r:?}");
         assert_eq!(r[col("vx_mps")], "1.5000");
         assert_eq!(r[col("blocked")], "0");
@@ -74,13 +103,38 @@ fn replays_a_recording_into_a_command_csv() {
     }
     assert_eq!(total, events.len());
 
-    // Standard output when no --out; a goal bearing to the left is honoured
-    // where it is clear of the trunk's columns? No: the trunk is between,
-    // so the commands differ from the goal-right run.
+    // Without --out the CSV goes to standard output (header + 5 rows).
     let out = blurnav(&[input.to_str().unwrap(), "--goal-yaw-deg", "-10"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert_eq!(stdout.lines().count(), 6);
+
+    // Paced to the recording's clock: the same commands (5 ms of data).
+    let paced = blurnav(&[
+        input.to_str().unwrap(),
+        "--goal-yaw-deg",
+        "-10",
+        "--realtime",
+    ]);
+    assert!(
+        paced.status.success(),
+        "{}",
+        String::from_utf8_lossy(&paced.stderr)
+    );
+    let strip = |s: &str| -> Vec<String> {
+        // Drop the compute_us column, the only one that is wall-clock.
+        s.lines()
+            .map(|l| l.rsplit_once(',').unwrap().0.to_owned())
+            .collect()
+    };
+    assert_eq!(
+        strip(&String::from_utf8_lossy(&paced.stdout)),
+        strip(&stdout)
+    );
 }
 
 #[test]
@@ -93,16 +147,32 @@ fn bad_events_stop_with_a_clear_message_unless_dropped() {
     let out = blurnav(&[input.to_str().unwrap(), "--format", "text"]);
     assert!(!out.status.success());
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stderr.contains("out of time order") && stderr.contains("--drop-invalid"), "{stderr}");
+    assert!(
+        stderr.contains("out of time order") && stderr.contains("--drop-invalid"),
+        "{stderr}"
+    );
 
-    let out = blurnav(&[input.to_str().unwrap(), "--format", "text", "--drop-invalid"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = blurnav(&[
+        input.to_str().unwrap(),
+        "--format",
+        "text",
+        "--drop-invalid",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("dropped 1 out of order"), "{stderr}");
 
     // A config with an unknown perception field is rejected, naming it.
     let cfg = dir.path().join("bad.toml");
-    std::fs::write(&cfg, "[perception]\nwindow_ms = 1\n[flight]\nanything = 1\n").unwrap();
+    std::fs::write(
+        &cfg,
+        "[perception]\nwindow_ms = 1\n[flight]\nanything = 1\n",
+    )
+    .unwrap();
     let out = blurnav(&[input.to_str().unwrap(), "--config", cfg.to_str().unwrap()]);
     assert!(!out.status.success());
     let stderr = String::from_utf8_lossy(&out.stderr);

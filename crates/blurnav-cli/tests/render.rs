@@ -1,4 +1,5 @@
 //! End-to-end tests of `blurnav render`.
+#![allow(clippy::unwrap_used)] // tests: a panic is the failure report
 
 use std::process::Command;
 
@@ -13,10 +14,26 @@ fn read_npy(path: &std::path::Path) -> ((usize, usize), Vec<f32>) {
     let hlen = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
     assert_eq!((10 + hlen) % 64, 0, "header padded to 64 bytes");
     let header = std::str::from_utf8(&bytes[10..10 + hlen]).unwrap();
-    assert!(header.contains("'descr': '<f4'") && header.ends_with('\n'), "{header}");
-    let shape = header.split("'shape': (").nth(1).unwrap().split(')').next().unwrap();
-    let dims: Vec<usize> = shape.split(',').filter(|s| !s.trim().is_empty()).map(|s| s.trim().parse().unwrap()).collect();
-    let data: Vec<f32> = bytes[10 + hlen..].chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+    assert!(
+        header.contains("'descr': '<f4'") && header.ends_with('\n'),
+        "{header}"
+    );
+    let shape = header
+        .split("'shape': (")
+        .nth(1)
+        .unwrap()
+        .split(')')
+        .next()
+        .unwrap();
+    let dims: Vec<usize> = shape
+        .split(',')
+        .filter(|s| !s.trim().is_empty())
+        .map(|s| s.trim().parse().unwrap())
+        .collect();
+    let data: Vec<f32> = bytes[10 + hlen..]
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect();
     assert_eq!(data.len(), dims[0] * dims[1]);
     ((dims[0], dims[1]), data)
 }
@@ -26,7 +43,17 @@ fn render_writes_pictures_arrays_and_a_reloadable_scene() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("r");
     let status = blurnav()
-        .args(["render", "--width", "80", "--height", "60", "--mode", "fast", "--aperture", "1.6"])
+        .args([
+            "render",
+            "--width",
+            "80",
+            "--height",
+            "60",
+            "--mode",
+            "fast",
+            "--aperture",
+            "1.6",
+        ])
         .args(["--pose", "1.5,5,1.2,0.1,-0.05,0", "--out"])
         .arg(&out)
         .status()
@@ -45,7 +72,17 @@ fn render_writes_pictures_arrays_and_a_reloadable_scene() {
     // The scene file written is loadable and renders the same frame in exact mode's depth.
     let out2 = dir.path().join("r2");
     let status = blurnav()
-        .args(["render", "--width", "40", "--height", "30", "--mode", "exact", "--samples", "4"])
+        .args([
+            "render",
+            "--width",
+            "40",
+            "--height",
+            "30",
+            "--mode",
+            "exact",
+            "--samples",
+            "4",
+        ])
         .args(["--pose", "1.5,5,1.2,0.1,-0.05,0", "--scene"])
         .arg(out.join("scene.toml"))
         .arg("--out")
@@ -60,7 +97,13 @@ fn render_writes_pictures_arrays_and_a_reloadable_scene() {
 fn render_bad_input_fails_with_a_clear_message() {
     let dir = tempfile::tempdir().unwrap();
     let run = |args: &[&str]| {
-        let o = blurnav().arg("render").args(args).arg("--out").arg(dir.path()).output().unwrap();
+        let o = blurnav()
+            .arg("render")
+            .args(args)
+            .arg("--out")
+            .arg(dir.path())
+            .output()
+            .unwrap();
         assert!(!o.status.success(), "{args:?} should fail");
         String::from_utf8_lossy(&o.stderr).into_owned()
     };
@@ -73,10 +116,24 @@ fn render_bad_input_fails_with_a_clear_message() {
     assert!(msg.contains("bad.toml"), "{msg}");
     // Inside a trunk: find one in the default forest via its scene file.
     let ok = dir.path().join("ok");
-    assert!(blurnav().args(["render", "--width", "8", "--height", "8", "--out"]).arg(&ok).status().unwrap().success());
+    assert!(
+        blurnav()
+            .args(["render", "--width", "8", "--height", "8", "--out"])
+            .arg(&ok)
+            .status()
+            .unwrap()
+            .success()
+    );
     let text = std::fs::read_to_string(ok.join("scene.toml")).unwrap();
     let trunk = text.split("[[trunks]]").nth(1).unwrap();
-    let xy = trunk.split("center_xy_m = [").nth(1).unwrap().split(']').next().unwrap().to_owned();
+    let xy = trunk
+        .split("center_xy_m = [")
+        .nth(1)
+        .unwrap()
+        .split(']')
+        .next()
+        .unwrap()
+        .to_owned();
     let msg = run(&["--pose", &format!("{xy},1.0,0,0,0")]);
     assert!(msg.contains("inside") && msg.contains("Trunk"), "{msg}");
 }

@@ -1,6 +1,9 @@
 //! End-to-end tests of `blurnav sharpness` on the real recordings in
 //! `../shared/data` (skipped, with a printed reason, when it is absent).
 
+// Helpers outside #[test] fns: a failed unwrap is a failed test.
+#![allow(clippy::unwrap_used)]
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

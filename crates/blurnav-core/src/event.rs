@@ -229,7 +229,12 @@ mod tests {
     fn push_get_and_time_range() {
         let mut b = EventBuffer::new();
         for (i, t) in [0i64, 5, 5, 9, 12].into_iter().enumerate() {
-            b.push(Event { t_us: t, x: i as u16, y: 2, on: i % 2 == 0 });
+            b.push(Event {
+                t_us: t,
+                x: i as u16,
+                y: 2,
+                on: i % 2 == 0,
+            });
         }
         assert_eq!(b.len(), 5);
         assert_eq!(b.get(3).t_us, 9);

@@ -68,13 +68,13 @@ impl ThinLens {
         if self.height_px == 0 {
             return Err(ConfigError::new("height_px", "must be at least 1, got 0"));
         }
-        if let Some([cx, cy]) = self.principal_point_px {
-            if !(cx.is_finite() && cy.is_finite()) {
-                return Err(ConfigError::new(
-                    "principal_point_px",
-                    format!("must be finite, got [{cx}, {cy}]"),
-                ));
-            }
+        if let Some([cx, cy]) = self.principal_point_px
+            && !(cx.is_finite() && cy.is_finite())
+        {
+            return Err(ConfigError::new(
+                "principal_point_px",
+                format!("must be finite, got [{cx}, {cy}]"),
+            ));
         }
         Ok(())
     }
@@ -204,11 +204,20 @@ mod tests {
 
     #[test]
     fn validation_names_the_field() {
-        let bad = ThinLens { f_number: 0.0, ..ThinLens::default() };
+        let bad = ThinLens {
+            f_number: 0.0,
+            ..ThinLens::default()
+        };
         assert_eq!(bad.validate().unwrap_err().field, "f_number");
-        let bad = ThinLens { focus_distance_m: 0.02, ..ThinLens::default() };
+        let bad = ThinLens {
+            focus_distance_m: 0.02,
+            ..ThinLens::default()
+        };
         assert_eq!(bad.validate().unwrap_err().field, "focus_distance_m");
-        let bad = ThinLens { width_px: 0, ..ThinLens::default() };
+        let bad = ThinLens {
+            width_px: 0,
+            ..ThinLens::default()
+        };
         assert_eq!(bad.validate().unwrap_err().field, "width_px");
         assert!(ThinLens::default().validate().is_ok());
     }

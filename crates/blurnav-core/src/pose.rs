@@ -80,9 +80,15 @@ mod tests {
         assert!((d + DVec3::Z).length() < 1e-12);
         let p = CameraPose::level(DVec3::ZERO, std::f64::consts::FRAC_PI_2);
         assert!((p.camera_axes().2 - DVec3::Y).length() < 1e-12);
-        let up = CameraPose { pitch_rad: 0.3, ..CameraPose::default() };
+        let up = CameraPose {
+            pitch_rad: 0.3,
+            ..CameraPose::default()
+        };
         assert!(up.camera_axes().2.z > 0.0);
-        let rolled = CameraPose { roll_rad: 0.3, ..CameraPose::default() };
+        let rolled = CameraPose {
+            roll_rad: 0.3,
+            ..CameraPose::default()
+        };
         assert!(rolled.camera_axes().0.z < 0.0, "right side goes down");
         let c = p.world_to_camera(DVec3::new(0.0, 2.0, 0.5));
         assert!((c - DVec3::new(0.0, -0.5, 2.0)).length() < 1e-12);

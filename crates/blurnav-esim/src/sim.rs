@@ -345,7 +345,9 @@ impl Band {
         self.log_row = log_row;
     }
 
-    /// No refractory period, no noise: the common case, kept tight.
+    /// No refractory period, no noise: the common case, kept tight (and out
+    /// of line, so its registers are not shared with the caller's loop).
+    #[inline(never)]
     fn row_fast(&mut self, r: usize, log_row: &[f32], step: &Step) {
         let w = self.width;
         let y = (self.row0 + r) as u32;
@@ -417,38 +419,32 @@ fn pixel_fast(
 ) -> u64 {
     let l0 = p.l_prev;
     p.l_prev = l1;
-    let mut fired = 0;
-    if p.l_ref + p.c_on <= l1 {
-        let inv = f64::from(dt_us) / f64::from(l1 - l0);
-        let mut level = p.l_ref + p.c_on;
-        loop {
-            let t_off = time_offset(f64::from(level - l0) * inv, dt_us);
-            raw.push(RawEvent { t_off, xy, meta: 1 });
-            if let Some(h) = hist.get_mut(t_off as usize) {
-                *h += 1;
-            }
-            fired += 1;
-            p.l_ref = level;
-            level += p.c_on;
-            if level > l1 {
-                break;
-            }
-        }
+    let (c, meta, up) = if p.l_ref + p.c_on <= l1 {
+        (p.c_on, 1u8, true)
     } else if p.l_ref - p.c_off >= l1 {
-        let inv = f64::from(dt_us) / f64::from(l1 - l0);
-        let mut level = p.l_ref - p.c_off;
-        loop {
-            let t_off = time_offset(f64::from(level - l0) * inv, dt_us);
-            raw.push(RawEvent { t_off, xy, meta: 0 });
-            if let Some(h) = hist.get_mut(t_off as usize) {
-                *h += 1;
-            }
-            fired += 1;
-            p.l_ref = level;
-            level -= p.c_off;
-            if level < l1 {
-                break;
-            }
+        (-p.c_off, 0u8, false)
+    } else {
+        return 0;
+    };
+    // Crossing k (from 1) is at level L_ref + k·c, time
+    // (L_ref + k·c − l0)·Δt/(l1 − l0): an arithmetic progression in time.
+    let inv = f64::from(dt_us) / f64::from(l1 - l0);
+    let mut level = p.l_ref + c;
+    let mut t = f64::from(level - l0) * inv;
+    let t_step = f64::from(c) * inv;
+    let mut fired = 0;
+    loop {
+        let t_off = time_offset(t, dt_us);
+        raw.push(RawEvent { t_off, xy, meta });
+        if let Some(h) = hist.get_mut(t_off as usize) {
+            *h += 1;
+        }
+        fired += 1;
+        p.l_ref = level;
+        level += c;
+        t += t_step;
+        if (up && level > l1) || (!up && level < l1) {
+            break;
         }
     }
     fired
@@ -907,6 +903,50 @@ impl EventSimulator {
         Ok(max)
     }
 
+    /// ESIM's adaptive sampling: advance from the last sample to
+    /// `t_end_us`, asking `render(t_us, frame)` for samples, and halving the
+    /// step (down to `min_step_us`) wherever it would change some pixel's
+    /// log signal by more than `max_log_change` (ESIM uses a fraction of C,
+    /// e.g. 0.5·C); after an accepted step the next one may double again.
+    /// `frame` is the caller's scratch image. Returns the number of samples
+    /// rendered (accepted or not). Render errors pass through; emulator
+    /// errors convert with `From`.
+    pub fn advance_adaptive<E: From<EsimError>>(
+        &mut self,
+        t_end_us: i64,
+        max_log_change: f32,
+        min_step_us: i64,
+        frame: &mut Image<f32>,
+        mut render: impl FnMut(i64, &mut Image<f32>) -> Result<(), E>,
+        out: &mut EventBuffer,
+    ) -> Result<usize, E> {
+        let mut t = self.t_prev_us.ok_or(EsimError::NotReset)?;
+        if t_end_us <= t {
+            return Err(EsimError::NonIncreasingTime {
+                previous_us: t,
+                got_us: t_end_us,
+            }
+            .into());
+        }
+        let min_step = min_step_us.max(1);
+        let mut step = t_end_us - t;
+        let mut renders = 0;
+        while t < t_end_us {
+            let t_next = (t + step).min(t_end_us);
+            render(t_next, frame)?;
+            renders += 1;
+            let dt = t_next - t;
+            if dt > min_step && self.max_log_change(frame)? > max_log_change {
+                step = (dt / 2).max(min_step);
+                continue;
+            }
+            self.advance(frame, t_next, out)?;
+            t = t_next;
+            step = dt.saturating_mul(2);
+        }
+        Ok(renders)
+    }
+
     fn check_frame(&self, lum: &Image<f32>) -> Result<(), EsimError> {
         if lum.width != self.width
             || lum.height != self.height
@@ -970,10 +1010,17 @@ impl EventSimulator {
     /// exact where the signal reverses: hysteresis skips one crossing after
     /// each reversal, which this draw cannot know about, so a window started
     /// cold overcounts (+18 % on the translating test texture at
-    /// 0.37 px/ms). A burn-in removes the bias: call this at `t − T` and
+    /// 0.37 px/ms). A burn-in reduces the bias: call this at `t − T` and
     /// `advance` through a few frames up to `t`, discarding their events
     /// (T = 8 ms: +1 % with eight 1 ms frames, +7 % with one frame; see
-    /// `tests/modes.rs`). u comes from
+    /// `tests/modes.rs`). On rendered forest frames the bias is much larger
+    /// (about +140 % cold, +105 % with that burn-in, `tests/rendered.rs`):
+    /// their log signal wanders back and forth by less than C, which a
+    /// sensor's hysteresis swallows and a fresh phase cannot know about.
+    /// There, carry the state instead: keep one simulator across windows
+    /// and `advance` it to each window's start in one coarse step (events
+    /// discarded), then through the window: +1 % with 20 ms gaps.
+    /// u comes from
     /// a counter-based hash of `(seed, window_index, pixel)`, and the noise
     /// clocks restart with draws keyed by `window_index`, so every window
     /// is reproducible on its own.
@@ -1191,11 +1238,24 @@ mod tests {
     fn retain_signal_keeps_order() {
         use blurnav_core::Event;
         let mut b = EventBuffer::new();
-        for (i, l) in [EventLabel::Shot, EventLabel::Signal, EventLabel::Hot, EventLabel::Signal]
-            .into_iter()
-            .enumerate()
+        for (i, l) in [
+            EventLabel::Shot,
+            EventLabel::Signal,
+            EventLabel::Hot,
+            EventLabel::Signal,
+        ]
+        .into_iter()
+        .enumerate()
         {
-            b.push_labeled(Event { t_us: i as i64, x: i as u16, y: 0, on: true }, l);
+            b.push_labeled(
+                Event {
+                    t_us: i as i64,
+                    x: i as u16,
+                    y: 0,
+                    on: true,
+                },
+                l,
+            );
         }
         retain_signal(&mut b);
         assert_eq!(b.t_us, vec![1, 3]);

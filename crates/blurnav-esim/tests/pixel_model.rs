@@ -345,3 +345,45 @@ fn low_pass_follows_the_first_order_step_response() {
         }
     }
 }
+
+#[test]
+fn adaptive_sampling_follows_a_curved_signal() {
+    // L(t) = L0 + b·(t/T)²: the k-th event is at T·sqrt(k·C/b). One linear
+    // step over T misplaces them; adaptive sampling (max 0.02 per step)
+    // places them within a few µs.
+    let cfg = no_mismatch();
+    let eps = cfg.log_epsilon;
+    let (l0, b, t_end) = (-2.0f64, 1.05f64, 10_000i64);
+    let signal = |t_us: i64, f: &mut Image<f32>| -> Result<(), EsimError> {
+        let x = t_us as f64 / t_end as f64;
+        *f = Image::new(1, 1, lum_for_log(l0 + b * x * x, eps));
+        Ok(())
+    };
+    let expected: Vec<f64> = (1..=5)
+        .map(|k| t_end as f64 * (k as f64 * 0.2 / b).sqrt())
+        .collect();
+    let mut frame = Image::default();
+    let run = |max_change: f32, frame: &mut Image<f32>| {
+        let mut sim = EventSimulator::new(1, 1, &cfg, 1).unwrap();
+        signal(0, frame).unwrap();
+        sim.reset(frame, 0).unwrap();
+        let mut out = EventBuffer::new();
+        let renders = sim
+            .advance_adaptive(t_end, max_change, 1, frame, signal, &mut out)
+            .unwrap();
+        (out, renders)
+    };
+    let (coarse, renders) = run(10.0, &mut frame);
+    assert_eq!((coarse.len(), renders), (5, 1));
+    let worst = |ev: &EventBuffer| {
+        ev.iter()
+            .zip(&expected)
+            .map(|(e, want)| (e.t_us as f64 - want).abs())
+            .fold(0.0, f64::max)
+    };
+    assert!(worst(&coarse) > 500.0, "coarse error {}", worst(&coarse));
+    let (fine, renders) = run(0.02, &mut frame);
+    assert_eq!(fine.len(), 5);
+    assert!(renders > 50 && renders < 400, "{renders} samples");
+    assert!(worst(&fine) < 15.0, "adaptive error {} µs", worst(&fine));
+}

@@ -80,7 +80,10 @@ impl TrialConfig {
         if !(self.keep_out_radius_m.is_finite() && self.keep_out_radius_m >= 0.0) {
             return Err(ConfigError::new(
                 "keep_out_radius_m",
-                format!("must be a finite number ≥ 0, got {}", self.keep_out_radius_m),
+                format!(
+                    "must be a finite number ≥ 0, got {}",
+                    self.keep_out_radius_m
+                ),
             ));
         }
         check_positive("time_limit_s", self.time_limit_s)?;
@@ -182,8 +185,43 @@ impl BlurnavConfig {
     /// The configuration as TOML, with a header saying where the units and
     /// documentation of every field live.
     pub fn to_toml_string(&self) -> Result<String, EvalError> {
-        let body = toml::to_string(self).map_err(|e| EvalError::ConfigSerialize(e.to_string()))?;
+        let mut body =
+            toml::to_string(self).map_err(|e| EvalError::ConfigSerialize(e.to_string()))?;
+        // TOML has no null: say which optional fields are unset, and how to set them.
+        if self.camera.principal_point_px.is_none() {
+            insert_after_line(
+                &mut body,
+                "[camera]",
+                "# principal_point_px = [cx, cy]   # optional, pixels; unset = image centre",
+            );
+        }
+        if self.scene.ceiling_height_m.is_none() {
+            insert_after_line(
+                &mut body,
+                "[scene]",
+                "# ceiling_height_m = 4.0   # optional, metres; unset = open room",
+            );
+        }
+        if self.trial.start_yaw_rad.is_none() {
+            insert_after_line(
+                &mut body,
+                "[trial]",
+                "# start_yaw_rad = 0.0   # optional, radians; unset = face the goal",
+            );
+        }
         Ok(format!("{TOML_HEADER}{body}"))
+    }
+}
+
+/// Insert `line` after the first line equal to `after` (nothing if absent).
+fn insert_after_line(text: &mut String, after: &str, line: &str) {
+    let mut offset = 0;
+    for l in text.split_inclusive('\n') {
+        offset += l.len();
+        if l.trim_end() == after {
+            text.insert_str(offset, &format!("{line}\n"));
+            return;
+        }
     }
 }
 
@@ -218,28 +256,60 @@ mod tests {
         c.validate().unwrap();
         let text = c.to_toml_string().unwrap();
         assert!(text.starts_with("# blurnav configuration"));
-        for section in ["[camera]", "[scene]", "[render]", "[esim]", "[perception]", "[flight]", "[trial]"] {
+        for section in [
+            "[camera]",
+            "[scene]",
+            "[render]",
+            "[esim]",
+            "[perception]",
+            "[flight]",
+            "[trial]",
+        ] {
             assert!(text.contains(section), "{section} missing from\n{text}");
         }
         let back = BlurnavConfig::from_toml_str(&text).unwrap();
         assert_eq!(back, c);
+        assert!(text.contains("[camera]\n# principal_point_px"), "{text}");
+        assert!(text.contains("[trial]\n# start_yaw_rad"), "{text}");
+        // Set optional fields survive too.
+        let mut set = c.clone();
+        set.trial.start_yaw_rad = Some(0.25);
+        set.camera.principal_point_px = Some([300.0, 200.0]);
+        let text = set.to_toml_string().unwrap();
+        assert!(!text.contains("# start_yaw_rad"));
+        assert_eq!(BlurnavConfig::from_toml_str(&text).unwrap(), set);
     }
 
     #[test]
     fn bad_values_name_the_field() {
         assert_eq!(field_of("[camera]\nf_number = 0.0"), "camera.f_number");
         assert_eq!(field_of("[camera]\nf_number = -1.6"), "camera.f_number");
-        assert_eq!(field_of("[camera]\nfocus_distance_m = 0.03"), "camera.focus_distance_m");
+        assert_eq!(
+            field_of("[camera]\nfocus_distance_m = 0.03"),
+            "camera.focus_distance_m"
+        );
         assert_eq!(field_of("[camera]\nwidth_px = 0"), "camera.width_px");
         assert_eq!(field_of("[camera]\nheight_px = 0"), "camera.height_px");
-        assert_eq!(field_of("[flight]\nmax_speed_mps = 0.0"), "flight.max_speed_mps");
+        assert_eq!(
+            field_of("[flight]\nmax_speed_mps = 0.0"),
+            "flight.max_speed_mps"
+        );
         assert_eq!(
             field_of("[flight.velocity_pid]\nkp_per_s = -1.0"),
             "flight.velocity_pid.kp_per_s"
         );
-        assert_eq!(field_of("[trial]\nsensor_subsamples = 1"), "trial.sensor_subsamples");
-        assert_eq!(field_of("[trial]\ncontrol_rate_hz = 0.0"), "trial.control_rate_hz");
-        assert_eq!(field_of("[trial]\ngoal_xy_m = [1.0, nan]"), "trial.goal_xy_m[1]");
+        assert_eq!(
+            field_of("[trial]\nsensor_subsamples = 1"),
+            "trial.sensor_subsamples"
+        );
+        assert_eq!(
+            field_of("[trial]\ncontrol_rate_hz = 0.0"),
+            "trial.control_rate_hz"
+        );
+        assert_eq!(
+            field_of("[trial]\ngoal_xy_m = [1.0, nan]"),
+            "trial.goal_xy_m[1]"
+        );
     }
 
     #[test]
@@ -270,8 +340,13 @@ mod tests {
         let path = dir.path().join("bad.toml");
         std::fs::write(&path, "[camera]\nf_number = 0\n").unwrap();
         let err = BlurnavConfig::load(&path).unwrap_err().to_string();
-        assert!(err.contains("bad.toml") && err.contains("camera.f_number"), "{err}");
-        let err = BlurnavConfig::load(dir.path().join("missing.toml")).unwrap_err().to_string();
+        assert!(
+            err.contains("bad.toml") && err.contains("camera.f_number"),
+            "{err}"
+        );
+        let err = BlurnavConfig::load(dir.path().join("missing.toml"))
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("missing.toml"), "{err}");
     }
 }

@@ -155,9 +155,15 @@ pub fn run_demo(
         });
         if r.step.is_multiple_of(every) && files.len() < 2 * DEMO_FRAME_COUNT {
             let name = format!("frames/step_{:04}.png", r.step);
-            let image = triptych(&view.snapshot, r)?;
             let path = out_dir.join(&name);
-            save_png(&path, &image).map_err(|e| EvalError::Viz(format!("{}: {e}", path.display())))?;
+            let image = triptych(&view.snapshot, r).ok_or_else(|| EvalError::NoPictures {
+                what: path.display().to_string(),
+                method: Method::Defocus.name().to_owned(),
+            })?;
+            save_png(&path, &image).map_err(|source| EvalError::Viz {
+                path: path.display().to_string(),
+                source,
+            })?;
             files.push(name);
         }
         Ok(())
@@ -222,15 +228,8 @@ pub fn run_demo(
 }
 
 /// rendered | event frame | sharpness with the target, side by side.
-fn triptych(snapshot: &Snapshot<'_>, record: &StepRecord) -> Result<RgbImage, EvalError> {
-    let (lum, events, map) = match (snapshot.luminance, snapshot.event_frame, snapshot.map) {
-        (Some(l), Some(e), Some(m)) => (l, e, m),
-        _ => {
-            return Err(EvalError::Viz(
-                "the map source gave no pictures for the triptych".to_owned(),
-            ));
-        }
-    };
+fn triptych(snapshot: &Snapshot<'_>, record: &StepRecord) -> Option<RgbImage> {
+    let (lum, events, map) = (snapshot.luminance?, snapshot.event_frame?, snapshot.map?);
     let (w, h) = (lum.width, lum.height);
     let rendered = tone_map_luminance(lum);
     let event_rgb = event_frame_to_rgb(events).resize_nearest(w, h);
@@ -257,7 +256,7 @@ fn triptych(snapshot: &Snapshot<'_>, record: &StepRecord) -> Result<RgbImage, Ev
             image: sharp,
         },
     ];
-    Ok(compose_row(&panels))
+    Some(compose_row(&panels))
 }
 
 fn io_error(path: &Path, source: std::io::Error) -> EvalError {
@@ -267,3 +266,18 @@ fn io_error(path: &Path, source: std::io::Error) -> EvalError {
     }
 }
 
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nearest_rank_percentiles() {
+        let v: Vec<f64> = (1..=100).map(f64::from).collect();
+        assert_eq!(percentile_sorted(&v, 0.5), 50.0);
+        assert_eq!(percentile_sorted(&v, 0.99), 99.0);
+        assert_eq!(percentile_sorted(&v, 1.0), 100.0);
+        assert_eq!(percentile_sorted(&v, 0.0), 1.0);
+        assert_eq!(percentile_sorted(&[7.0], 0.99), 7.0);
+        assert_eq!(percentile_sorted(&[], 0.5), 0.0);
+    }
+}

@@ -46,24 +46,37 @@ pub enum EvalError {
     /// The trial set-up is impossible (e.g. the start is inside a trunk).
     #[error("invalid trial: {0}")]
     Trial(String),
-    /// The scene generator failed.
-    #[error("scene: {0}")]
-    Scene(String),
+    /// The scene generator failed (e.g. the forest is too dense to place).
+    #[error(transparent)]
+    Scene(#[from] blurnav_scene::SceneError),
     /// The renderer failed.
-    #[error("render: {0}")]
-    Render(String),
+    #[error(transparent)]
+    Render(#[from] blurnav_render::RenderError),
     /// The event emulator failed.
-    #[error("event emulator: {0}")]
-    Esim(String),
+    #[error(transparent)]
+    Esim(#[from] blurnav_esim::EsimError),
     /// The perception step failed.
-    #[error("perception: {0}")]
-    Perception(String),
+    #[error(transparent)]
+    Perception(#[from] blurnav_focus::FocusError),
     /// The flight model failed.
     #[error(transparent)]
     Nav(#[from] blurnav_nav::NavError),
     /// Drawing or saving a picture failed.
-    #[error("picture: {0}")]
-    Viz(String),
+    #[error("{path}: {source}")]
+    Viz {
+        /// The picture being made.
+        path: String,
+        /// What went wrong.
+        source: blurnav_viz::VizError,
+    },
+    /// A map source gave no pictures for a figure that needs them.
+    #[error("{what}: the `{method}` map source gives no pictures")]
+    NoPictures {
+        /// The figure.
+        what: String,
+        /// The method.
+        method: String,
+    },
     /// Writing JSON failed.
     #[error("{path}: cannot write JSON: {message}")]
     Json {

@@ -214,12 +214,9 @@ impl EventSource {
         seed: u64,
     ) -> Result<Self, EvalError> {
         let (w, h) = (lens.width_px as usize, lens.height_px as usize);
-        let renderer =
-            Renderer::new(&lens, &config.render).map_err(|e| EvalError::Render(e.to_string()))?;
-        let esim = EventSimulator::new(w, h, &config.esim, seed)
-            .map_err(|e| EvalError::Esim(e.to_string()))?;
-        let perception = Perception::new(&lens, &config.perception)
-            .map_err(|e| EvalError::Perception(e.to_string()))?;
+        let renderer = Renderer::new(&lens, &config.render)?;
+        let esim = EventSimulator::new(w, h, &config.esim, seed)?;
+        let perception = Perception::new(&lens, &config.perception)?;
         Ok(Self {
             method,
             renderer,
@@ -254,20 +251,16 @@ impl MapSource for EventSource {
             let dt_us = motion.window_us * k / (n - 1) - 1;
             let pose = motion.pose_at(dt_us);
             let started = Instant::now();
-            self.renderer
-                .render(scene, &pose, &mut self.frame)
-                .map_err(|e| EvalError::Render(e.to_string()))?;
+            self.renderer.render(scene, &pose, &mut self.frame)?;
             let rendered = Instant::now();
             render_us += (rendered - started).as_secs_f64() * 1e6;
             let t_us = motion.t_start_us + dt_us;
             if k == 0 {
                 self.esim
-                    .reset_random_phase(&self.frame.luminance, t_us, motion.window_index)
-                    .map_err(|e| EvalError::Esim(e.to_string()))?;
+                    .reset_random_phase(&self.frame.luminance, t_us, motion.window_index)?;
             } else {
                 self.esim
-                    .advance(&self.frame.luminance, t_us, &mut self.events)
-                    .map_err(|e| EvalError::Esim(e.to_string()))?;
+                    .advance(&self.frame.luminance, t_us, &mut self.events)?;
             }
             emulate_us += rendered.elapsed().as_secs_f64() * 1e6;
         }
@@ -278,8 +271,7 @@ impl MapSource for EventSource {
         self.perception.set_goal_bearing(yaw, pitch);
         let command = self
             .perception
-            .process_window(self.events.as_slice(), t0, t1)
-            .map_err(|e| EvalError::Perception(e.to_string()))?;
+            .process_window(self.events.as_slice(), t0, t1)?;
         let perception_us = started.elapsed().as_secs_f64() * 1e6;
         self.last_target_px = command.target_px;
         Ok(Observation {
@@ -298,5 +290,59 @@ impl MapSource for EventSource {
             map: Some(&self.perception.sharpness().values),
             target_px: self.last_target_px,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn method_names_round_trip() {
+        for m in Method::ALL {
+            assert_eq!(m.name().parse::<Method>().unwrap(), m);
+            assert_eq!(m.to_string(), m.name());
+            let json = serde_json::to_string(&m).unwrap();
+            assert_eq!(json, format!("\"{}\"", m.name()));
+        }
+        let err = "defocuss".parse::<Method>().unwrap_err().to_string();
+        assert!(
+            err.contains("defocuss") && err.contains("gt-depth"),
+            "{err}"
+        );
+        let c = BlurnavConfig::default();
+        assert_eq!(Method::Defocus.f_number(&c), 1.6);
+        assert_eq!(Method::EventsPinhole.f_number(&c), 22.0);
+    }
+
+    #[test]
+    fn unavailable_methods_say_so() {
+        let c = BlurnavConfig::default();
+        for m in [Method::GtDepth, Method::Flow, Method::OnnxDepth] {
+            match map_source(&c, m, 1) {
+                Err(EvalError::MethodUnavailable { method, .. }) => assert_eq!(method, m.name()),
+                Err(other) => panic!("{m}: {other}"),
+                Ok(_) => panic!("{m} should not be available yet"),
+            }
+        }
+        let s = map_source(&c, Method::EventsPinhole, 1).unwrap();
+        assert_eq!(s.method(), Method::EventsPinhole);
+    }
+
+    #[test]
+    fn window_motion_extrapolates_linearly() {
+        let m = WindowMotion {
+            pose: CameraPose::level(DVec3::new(1.0, 2.0, 1.0), 0.5),
+            velocity_mps: DVec3::new(2.0, -1.0, 0.0),
+            yaw_rate_rad_s: 0.4,
+            t_start_us: 1_000_000,
+            window_us: 1000,
+            window_index: 3,
+        };
+        let p = m.pose_at(1000);
+        assert!((p.position_m - DVec3::new(1.002, 1.999, 1.0)).length() < 1e-12);
+        assert!((p.yaw_rad - 0.5004).abs() < 1e-12);
+        assert!(p.is_level());
+        assert_eq!(m.pose_at(0), m.pose);
     }
 }

@@ -4,8 +4,8 @@ use std::path::Path;
 
 use blurnav_viz::{Disc, PathLine, TopView, palette, plot_top_view, save_png};
 
-use crate::trial::{Outcome, TrialResult, TrialSpec};
 use crate::EvalError;
+use crate::trial::{Outcome, TrialResult, TrialSpec};
 
 /// Pixel size of `trajectory.png`: wide enough for the 24 × 10 m room at
 /// ~50 px/m plus axes and legend.
@@ -44,7 +44,11 @@ pub fn top_view(spec: &TrialSpec, goal_radius_m: f64, results: &[&TrialResult]) 
                     label: format!(
                         "{} ({})",
                         r.method,
-                        if r.success { "reached goal" } else { outcome_word(&r.outcome) }
+                        if r.success {
+                            "reached goal"
+                        } else {
+                            outcome_word(&r.outcome)
+                        }
                     ),
                     colour: palette(i),
                     points_xy_m: points,
@@ -74,7 +78,10 @@ pub fn trajectory_png(
     path: &Path,
 ) -> Result<(), EvalError> {
     let (w, h) = TRAJECTORY_PNG_PX;
-    let image = plot_top_view(&top_view(spec, goal_radius_m, results), w, h)
-        .map_err(|e| EvalError::Viz(format!("{}: {e}", path.display())))?;
-    save_png(path, &image).map_err(|e| EvalError::Viz(format!("{}: {e}", path.display())))
+    let viz = |source| EvalError::Viz {
+        path: path.display().to_string(),
+        source,
+    };
+    let image = plot_top_view(&top_view(spec, goal_radius_m, results), w, h).map_err(viz)?;
+    save_png(path, &image).map_err(viz)
 }

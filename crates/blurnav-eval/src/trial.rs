@@ -46,7 +46,7 @@ impl TrialSpec {
                 });
             }
         }
-        let scene = Scene::generate(&params, t.seed).map_err(|e| EvalError::Scene(e.to_string()))?;
+        let scene = Scene::generate(&params, t.seed)?;
         Ok(Self {
             scene,
             start_xy_m: t.start_xy_m,
@@ -187,14 +187,16 @@ impl TrialResult {
     /// Total wall-clock seconds per stage over the trial:
     /// `(render, emulate, perceive, control)`.
     pub fn stage_seconds(&self) -> (f64, f64, f64, f64) {
-        self.records.iter().fold((0.0, 0.0, 0.0, 0.0), |(r, e, p, c), s| {
-            (
-                r + s.render_us * 1e-6,
-                e + s.emulate_us * 1e-6,
-                p + s.perception_us * 1e-6,
-                c + s.control_us * 1e-6,
-            )
-        })
+        self.records
+            .iter()
+            .fold((0.0, 0.0, 0.0, 0.0), |(r, e, p, c), s| {
+                (
+                    r + s.render_us * 1e-6,
+                    e + s.emulate_us * 1e-6,
+                    p + s.perception_us * 1e-6,
+                    c + s.control_us * 1e-6,
+                )
+            })
     }
 
     /// Mean events per window.
@@ -202,7 +204,10 @@ impl TrialResult {
         if self.records.is_empty() {
             return 0.0;
         }
-        self.records.iter().map(|r| r.events_in_window as f64).sum::<f64>()
+        self.records
+            .iter()
+            .map(|r| r.events_in_window as f64)
+            .sum::<f64>()
             / self.records.len() as f64
     }
 }
@@ -245,7 +250,9 @@ pub fn run_trial_with(
     let [sx, sy] = spec.start_xy_m;
     let [gx, gy] = spec.goal_xy_m;
     let start = DVec3::new(sx, sy, flight.altitude_m);
-    let yaw0 = spec.start_yaw_rad.unwrap_or_else(|| (gy - sy).atan2(gx - sx));
+    let yaw0 = spec
+        .start_yaw_rad
+        .unwrap_or_else(|| (gy - sy).atan2(gx - sx));
     let mut quad = Quadrotor::new(flight, DroneState::at_rest(start, yaw0))?;
     let goal = GoalRegion {
         center_xy_m: spec.goal_xy_m,
@@ -338,11 +345,8 @@ pub fn run_trial_with(
                     break;
                 }
                 SegmentEnd::Collided(c) => {
-                    outcome = Outcome::Collided(CollisionRecord::new(
-                        c.obstacle,
-                        c.position_m,
-                        c.time_s,
-                    ));
+                    outcome =
+                        Outcome::Collided(CollisionRecord::new(c.obstacle, c.position_m, c.time_s));
                     break;
                 }
             }
@@ -360,4 +364,84 @@ pub fn run_trial_with(
         final_position_m: s.position_m.to_array(),
         records,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use blurnav_scene::Trunk;
+
+    fn spec_with(config: &BlurnavConfig, trunks: &[([f64; 2], f64)]) -> TrialSpec {
+        let mut scene = Scene::empty_room(&config.scene, 1);
+        scene
+            .trunks
+            .extend(trunks.iter().map(|&(c, r)| Trunk::new(c, r)));
+        TrialSpec {
+            scene,
+            start_xy_m: config.trial.start_xy_m,
+            goal_xy_m: config.trial.goal_xy_m,
+            start_yaw_rad: None,
+            seed: 1,
+        }
+    }
+
+    fn small() -> BlurnavConfig {
+        let mut c = BlurnavConfig::default();
+        c.camera.width_px = 64;
+        c.camera.height_px = 48;
+        c
+    }
+
+    #[test]
+    fn a_start_inside_a_trunk_is_a_collision_at_time_zero() {
+        let c = small();
+        let spec = spec_with(&c, &[(c.trial.start_xy_m, 0.2)]);
+        let r = run_trial(&c, Method::Defocus, &spec, &mut |_| Ok(())).unwrap();
+        assert!(!r.success);
+        assert_eq!(r.steps, 0);
+        match r.outcome {
+            Outcome::Collided(col) => {
+                assert_eq!(
+                    (col.kind.as_str(), col.trunk_index, col.time_s),
+                    ("trunk", Some(0), 0.0)
+                )
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn time_limit_and_observer_errors_end_the_trial() {
+        let mut c = small();
+        c.trial.time_limit_s = 0.2;
+        let spec = spec_with(&c, &[]);
+        let r = run_trial(&c, Method::Defocus, &spec, &mut |_| Ok(())).unwrap();
+        assert_eq!(r.outcome, Outcome::TimedOut);
+        assert_eq!(r.steps, 4, "0.2 s at 20 Hz");
+        assert!((r.time_s - 0.2).abs() < 1e-9, "{}", r.time_s);
+        // Records are in order, one control period apart.
+        for (i, s) in r.records.iter().enumerate() {
+            assert_eq!(s.step, i);
+            assert!((s.time_s - i as f64 * 0.05).abs() < 1e-12);
+        }
+        assert!(r.path_length_m > 0.0);
+        let mut calls = 0;
+        let err = run_trial(&c, Method::Defocus, &spec, &mut |_| {
+            calls += 1;
+            Err(EvalError::Trial("stop".into()))
+        })
+        .unwrap_err();
+        assert_eq!(calls, 1);
+        assert!(err.to_string().contains("stop"));
+    }
+
+    #[test]
+    fn a_window_longer_than_the_control_period_is_rejected() {
+        let mut c = small();
+        c.trial.control_rate_hz = 1000.0;
+        c.perception.window_us = 2000;
+        let spec = spec_with(&c, &[]);
+        let err = run_trial(&c, Method::Defocus, &spec, &mut |_| Ok(())).unwrap_err();
+        assert!(err.to_string().contains("perception.window_us"), "{err}");
+    }
 }

@@ -1,9 +1,10 @@
 //! One full perception step at 640×480 on a 1 ms window: accumulation +
 //! 32×32 local variance + threshold + policy + command, on one core.
 //!
-//! The window is synthetic until the demo flight can supply one: three
-//! vertical bands of dense events (near trunks) on a sparse background,
-//! ~2.5 % of the pixels firing (see `window()`). The baseline, timed in the
+//! The window: the event frame named by `$BLURNAV_PERCEPTION_FRAME` (a
+//! float32 `.npy` of counts, e.g. one dumped from the default demo flight),
+//! else a synthetic one: three vertical bands of dense events (near trunks)
+//! on a sparse background, ~2.4 % of the pixels firing. The baseline, timed in the
 //! same run, computes the same 80×60 variance samples by direct 32×32
 //! window sums. The frame used is written to
 //! `$CARGO_TARGET_DIR/perception_window.npy` (else `<workspace>/target/`) for
@@ -26,13 +27,93 @@ use blurnav_focus::{
 };
 use common::{Band, synthetic_window};
 
+/// The benchmark window: the event frame in `$BLURNAV_PERCEPTION_FRAME`
+/// (a float32 `.npy` of per-pixel counts, e.g. dumped from the demo flight)
+/// turned back into events, else the synthetic window.
 fn window() -> EventBuffer {
+    if let Some(path) = std::env::var_os("BLURNAV_PERCEPTION_FRAME") {
+        match read_npy_f32(std::path::Path::new(&path)) {
+            Ok(frame) => return events_from_frame(&frame),
+            Err(e) => panic!("BLURNAV_PERCEPTION_FRAME={}: {e}", path.to_string_lossy()),
+        }
+    }
+    synthetic()
+}
+
+/// Three vertical bands of dense events (near trunks) on a sparse
+/// background: ~2.4 % of the pixels fire.
+fn synthetic() -> EventBuffer {
     let bands = [
-        Band { x0: 150, x1: 230, density: 0.08 },
-        Band { x0: 400, x1: 440, density: 0.12 },
-        Band { x0: 560, x1: 590, density: 0.05 },
+        Band {
+            x0: 150,
+            x1: 230,
+            density: 0.08,
+        },
+        Band {
+            x0: 400,
+            x1: 440,
+            density: 0.12,
+        },
+        Band {
+            x0: 560,
+            x1: 590,
+            density: 0.05,
+        },
     ];
     synthetic_window(2026, 640, 480, &bands, 0.005, 0, 1000)
+}
+
+/// `count` events per pixel, at deterministic pseudo-random times in
+/// [0, 1000) µs, sorted by time (the step does not look at times within a
+/// window, so only the counts matter).
+fn events_from_frame(frame: &Image<f32>) -> EventBuffer {
+    let mut events = Vec::new();
+    for (idx, &c) in frame.data.iter().enumerate() {
+        for k in 0..c.max(0.0) as u64 {
+            let h = (idx as u64 * 0x9E37_79B9_7F4A_7C15 + k * 0xBF58_476D_1CE4_E5B9) >> 40;
+            events.push(blurnav_core::Event {
+                t_us: (h % 1000) as i64,
+                x: (idx % frame.width) as u16,
+                y: (idx / frame.width) as u16,
+                on: h % 2 == 0,
+            });
+        }
+    }
+    events.sort_by_key(|e| e.t_us);
+    events.into_iter().collect()
+}
+
+/// Minimal `.npy` reader for a 2-D little-endian float32 C-order array.
+fn read_npy_f32(path: &std::path::Path) -> Result<Image<f32>, String> {
+    let bytes = std::fs::read(path).map_err(|e| e.to_string())?;
+    if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
+        return Err("not a .npy file".into());
+    }
+    let header_len = usize::from(u16::from_le_bytes([bytes[8], bytes[9]]));
+    let header = std::str::from_utf8(bytes.get(10..10 + header_len).ok_or("short header")?)
+        .map_err(|e| e.to_string())?;
+    if !header.contains("'<f4'") || header.contains("'fortran_order': True") {
+        return Err(format!(
+            "need little-endian float32 in C order, header {header}"
+        ));
+    }
+    let shape = header
+        .split("'shape': (")
+        .nth(1)
+        .and_then(|s| s.split(')').next())
+        .ok_or("no shape")?;
+    let dims: Vec<usize> = shape
+        .split(',')
+        .filter_map(|d| d.trim().parse().ok())
+        .collect();
+    let [h, w] = dims[..] else {
+        return Err(format!("need a 2-D array, shape ({shape})"));
+    };
+    let data: Vec<f32> = bytes[10 + header_len..]
+        .chunks_exact(4)
+        .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+        .collect();
+    Image::from_vec(w, h, data).ok_or_else(|| format!("data does not fill {h}x{w}"))
 }
 
 fn perception() -> Perception {
@@ -88,9 +169,9 @@ fn median_us(mut run: impl FnMut(), samples: usize) -> f64 {
 }
 
 fn out_dir() -> PathBuf {
-    std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target")
-    })
+    std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target"))
 }
 
 /// NumPy `.npy` v1.0, little-endian float32, C order. Hand-written: ten
@@ -167,7 +248,13 @@ fn main() {
     let config = PerceptionConfig::default();
     let threshold = median_us(
         || {
-            black_box(obstacle_mask_into(&map, &config.threshold, config.min_sharpness, &mut tscratch, &mut mask));
+            black_box(obstacle_mask_into(
+                &map,
+                &config.threshold,
+                config.min_sharpness,
+                &mut tscratch,
+                &mut mask,
+            ));
         },
         2001,
     );
@@ -175,20 +262,33 @@ fn main() {
     let mut state = PolicyState::with_capacity(80);
     let policy = median_us(
         || {
-            black_box(command_from_obstacle_mask(&mask, 0.05, 0.0, &lens, &config, &mut state));
+            black_box(command_from_obstacle_mask(
+                &mask, 0.05, 0.0, &lens, &config, &mut state,
+            ));
         },
         2001,
     );
-    let cmd = p.process_window(events.as_slice(), 0, 1000).expect("valid window");
+    let cmd = p
+        .process_window(events.as_slice(), 0, 1000)
+        .expect("valid window");
     println!();
-    println!("perception step 640x480, one core, synthetic 1 ms window");
+    match std::env::var_os("BLURNAV_PERCEPTION_FRAME") {
+        Some(p) => println!(
+            "perception step 640x480, one core, window from {}",
+            p.to_string_lossy()
+        ),
+        None => println!("perception step 640x480, one core, synthetic 1 ms window"),
+    }
     println!(
         "  events in window: {} ({:.2} % of pixels fired)",
         events.len(),
         100.0 * frame.active_fraction()
     );
     println!("  full step median:                  {step:9.1} µs  (target <= 250 µs)");
-    println!("  naive direct-sum variance (80x60): {naive:9.1} µs  ratio {:.0}x", naive / step);
+    println!(
+        "  naive direct-sum variance (80x60): {naive:9.1} µs  ratio {:.0}x",
+        naive / step
+    );
     println!("  dense 32x32 variance map (640x480):{dense_us:9.1} µs");
     println!(
         "  stages: accumulate {accumulate:.1} µs, sharpness {sharp:.1} µs, threshold {threshold:.1} µs, policy {policy:.1} µs"
@@ -211,7 +311,10 @@ fn main() {
         Err(e) => println!("  could not write {}: {e}", npy.display()),
     }
     let reference = dir.join("opencv_variance_ms.txt");
-    match std::fs::read_to_string(&reference).ok().and_then(|s| s.trim().parse::<f64>().ok()) {
+    match std::fs::read_to_string(&reference)
+        .ok()
+        .and_then(|s| s.trim().parse::<f64>().ok())
+    {
         Some(ms) => println!(
             "  OpenCV boxFilter variance (1 thread, from {}): {:.1} µs  ratio {:.1}x",
             reference.display(),

@@ -116,11 +116,12 @@ impl FocusMeasure {
 /// `F > max(threshold, min_sharpness)`.
 ///
 /// In TOML: `threshold = { kind = "otsu" }` or `{ kind = "mean_std", k = 2.0 }`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ThresholdRule {
-    /// Otsu's method: the split that maximises the between-class variance
+    /// Otsu's method (the default): the split that maximises the between-class variance
     /// of the map's values (256-bin histogram over [min, max]).
+    #[default]
     Otsu,
     /// `mean + k·σ` of the map's values (population σ).
     MeanStd {
@@ -132,12 +133,6 @@ pub enum ThresholdRule {
         /// Percentile in [0, 100].
         p: f64,
     },
-}
-
-impl Default for ThresholdRule {
-    fn default() -> Self {
-        Self::Otsu
-    }
 }
 
 impl ThresholdRule {
@@ -301,11 +296,16 @@ impl PerceptionConfig {
         if !(1..=MAX_WINDOW_US).contains(&self.window_us) {
             return Err(ConfigError::new(
                 "window_us",
-                format!("must be in 1..={MAX_WINDOW_US} µs (1 h), got {}", self.window_us),
+                format!(
+                    "must be in 1..={MAX_WINDOW_US} µs (1 h), got {}",
+                    self.window_us
+                ),
             ));
         }
         self.measure.validate().map_err(|e| e.within("measure"))?;
-        self.threshold.validate().map_err(|e| e.within("threshold"))?;
+        self.threshold
+            .validate()
+            .map_err(|e| e.within("threshold"))?;
         check_non_negative("min_sharpness", self.min_sharpness)?;
         check_positive("robot_radius_m", self.robot_radius_m)?;
         check_non_negative("clearance_margin_m", self.clearance_margin_m)?;
@@ -323,8 +323,7 @@ impl PerceptionConfig {
             ));
         }
         let [top, bottom] = self.rows_considered_frac;
-        if !(top.is_finite() && bottom.is_finite() && 0.0 <= top && top < bottom && bottom <= 1.0)
-        {
+        if !(top.is_finite() && bottom.is_finite() && 0.0 <= top && top < bottom && bottom <= 1.0) {
             return Err(ConfigError::new(
                 "rows_considered_frac",
                 format!("must satisfy 0 <= top < bottom <= 1, got [{top}, {bottom}]"),
@@ -361,10 +360,16 @@ mod tests {
 
     #[test]
     fn bad_values_name_the_field() {
-        let c = PerceptionConfig { window_us: 0, ..Default::default() };
+        let c = PerceptionConfig {
+            window_us: 0,
+            ..Default::default()
+        };
         assert_eq!(c.validate().unwrap_err().field, "window_us");
         let c = PerceptionConfig {
-            measure: FocusMeasure::LocalVariance { window_px: 8, stride_px: 16 },
+            measure: FocusMeasure::LocalVariance {
+                window_px: 8,
+                stride_px: 16,
+            },
             ..Default::default()
         };
         let e = c.validate().unwrap_err().within("perception");
@@ -375,11 +380,20 @@ mod tests {
             ..Default::default()
         };
         assert_eq!(c.validate().unwrap_err().field, "threshold.p");
-        let c = PerceptionConfig { goal_weight: f64::NAN, ..Default::default() };
+        let c = PerceptionConfig {
+            goal_weight: f64::NAN,
+            ..Default::default()
+        };
         assert_eq!(c.validate().unwrap_err().field, "goal_weight");
-        let c = PerceptionConfig { robot_radius_m: -1.0, ..Default::default() };
+        let c = PerceptionConfig {
+            robot_radius_m: -1.0,
+            ..Default::default()
+        };
         assert_eq!(c.validate().unwrap_err().field, "robot_radius_m");
-        let c = PerceptionConfig { rows_considered_frac: [0.5, 0.5], ..Default::default() };
+        let c = PerceptionConfig {
+            rows_considered_frac: [0.5, 0.5],
+            ..Default::default()
+        };
         assert_eq!(c.validate().unwrap_err().field, "rows_considered_frac");
     }
 

@@ -24,9 +24,7 @@ pub enum FocusError {
         on: usize,
     },
     /// An event is older than one already seen (events must come in time order).
-    #[error(
-        "event {index} is out of time order: t = {t_us} µs comes after t = {previous_t_us} µs"
-    )]
+    #[error("event {index} is out of time order: t = {t_us} µs comes after t = {previous_t_us} µs")]
     OutOfOrder {
         /// Index of the event in the slice passed in.
         index: usize,
@@ -63,7 +61,9 @@ pub enum FocusError {
         t_end_us: i64,
     },
     /// A window with `t_end_us <= t_start_us`.
-    #[error("empty or reversed window [{t_start_us}, {t_end_us}) µs: the end must exceed the start")]
+    #[error(
+        "empty or reversed window [{t_start_us}, {t_end_us}) µs: the end must exceed the start"
+    )]
     EmptyWindow {
         /// Window start, µs.
         t_start_us: i64,

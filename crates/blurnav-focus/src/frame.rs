@@ -58,7 +58,9 @@ impl EventFrame {
 
     /// The pixels with a non-zero count as `(x, y)`, in first-touch order.
     pub fn touched_xy(&self) -> impl ExactSizeIterator<Item = (usize, usize)> + '_ {
-        self.touched.iter().map(|&p| ((p & 0xffff) as usize, (p >> 16) as usize))
+        self.touched
+            .iter()
+            .map(|&p| ((p & 0xffff) as usize, (p >> 16) as usize))
     }
 
     /// Number of events added since the last [`clear`](Self::clear).
@@ -183,12 +185,23 @@ mod tests {
         let mut f = EventFrame::new(4, 3).unwrap();
         let b: EventBuffer = [(1u16, 1u16), (4, 0)]
             .into_iter()
-            .map(|(x, y)| Event { t_us: 0, x, y, on: true })
+            .map(|(x, y)| Event {
+                t_us: 0,
+                x,
+                y,
+                on: true,
+            })
             .collect();
         let e = accumulate_event_frame(b.as_slice(), &mut f).unwrap_err();
         assert_eq!(
             e,
-            FocusError::OutOfRange { index: 1, x: 4, y: 0, width_px: 4, height_px: 3 }
+            FocusError::OutOfRange {
+                index: 1,
+                x: 4,
+                y: 0,
+                width_px: 4,
+                height_px: 3
+            }
         );
         assert!(f.is_empty());
         assert!(EventFrame::new(0, 3).is_err());

@@ -61,8 +61,7 @@ pub use measure::{
 };
 pub use perception::{Perception, PerceptionStats, StepInfo};
 pub use policy::{
-    Command, FreeRegion, PolicyState, bearing_to_px, column_to_yaw_rad,
-    command_from_obstacle_mask,
+    Command, FreeRegion, PolicyState, bearing_to_px, column_to_yaw_rad, command_from_obstacle_mask,
 };
 pub use threshold::{
     mean_std_threshold, obstacle_mask_into, otsu_threshold, percentile_threshold, threshold_value,

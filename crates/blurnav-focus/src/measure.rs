@@ -96,14 +96,19 @@ impl WindowGrid {
     /// Centre of the (unclipped) window of sample `(i, j)` in continuous
     /// pixel coordinates (pixel `x` spans `[x, x+1)`).
     pub fn sample_centre_px(&self, i: usize, j: usize) -> [f64; 2] {
-        let c = |k: usize| (k * self.stride_px) as f64 + self.offset_px as f64 + self.window_px as f64 / 2.0;
+        let c = |k: usize| {
+            (k * self.stride_px) as f64 + self.offset_px as f64 + self.window_px as f64 / 2.0
+        };
         [c(i), c(j)]
     }
 
     /// Side of the cells whose sums the integral images hold: the largest
     /// size that every window edge is a multiple of.
     pub fn cell_px(&self) -> usize {
-        gcd(gcd(self.stride_px, self.window_px), self.offset_px.unsigned_abs())
+        gcd(
+            gcd(self.stride_px, self.window_px),
+            self.offset_px.unsigned_abs(),
+        )
     }
 }
 
@@ -204,7 +209,8 @@ impl SharpnessScratch {
         self.x_to_cell.clear();
         self.x_to_cell.extend((0..w).map(|x| (x / cp + 1) as u32));
         self.y_to_row.clear();
-        self.y_to_row.extend((0..h).map(|y| ((y / cp + 1) * stride) as u32));
+        self.y_to_row
+            .extend((0..h).map(|y| ((y / cp + 1) * stride) as u32));
         self.col_spans.clear();
         self.col_spans.extend((0..grid.cols).map(|i| {
             let (x0, x1) = grid.window_x_px(i);
@@ -418,7 +424,12 @@ fn fill_dense(
             mid: counts.row(y),
             down: counts.row((y + 1).min(h - 1)),
         };
-        let flat = rows.up.iter().chain(rows.mid).chain(rows.down).all(|&c| c == 0);
+        let flat = rows
+            .up
+            .iter()
+            .chain(rows.mid)
+            .chain(rows.down)
+            .all(|&c| c == 0);
         if flat {
             continue; // all energies are zero on this row
         }
@@ -449,7 +460,10 @@ pub fn local_variance_naive(counts: &Image<u16>, grid: &WindowGrid) -> Image<f64
             }
             let mut sum = 0.0;
             for y in y0..y1 {
-                sum += counts.row(y)[x0..x1].iter().map(|&c| f64::from(c)).sum::<f64>();
+                sum += counts.row(y)[x0..x1]
+                    .iter()
+                    .map(|&c| f64::from(c))
+                    .sum::<f64>();
             }
             let mean = sum / n;
             let mut ss = 0.0;
@@ -503,7 +517,10 @@ mod tests {
         local_variance_into(&f, 4, 4, &mut SharpnessScratch::new(), &mut out).unwrap();
         assert_eq!(out.values.data, vec![1.25]);
         let mut rate = SharpnessMap::new(grid);
-        let m = FocusMeasure::EventRate { window_px: 4, stride_px: 4 };
+        let m = FocusMeasure::EventRate {
+            window_px: 4,
+            stride_px: 4,
+        };
         sharpness_into(&f, &m, &mut SharpnessScratch::new(), &mut rate).unwrap();
         assert_eq!(rate.values.data, vec![1.5]);
     }
@@ -518,10 +535,16 @@ mod tests {
         f.add(4, 4);
         let mut s = SharpnessScratch::new();
         let mut out = SharpnessMap::new(WindowGrid::new(9, 9, 9, 9).unwrap());
-        let lap = FocusMeasure::LaplacianEnergy { window_px: 9, stride_px: 9 };
+        let lap = FocusMeasure::LaplacianEnergy {
+            window_px: 9,
+            stride_px: 9,
+        };
         sharpness_into(&f, &lap, &mut s, &mut out).unwrap();
         assert!((out.values.data[0] - 20.0 / 81.0).abs() < 1e-7);
-        let ten = FocusMeasure::Tenengrad { window_px: 9, stride_px: 9 };
+        let ten = FocusMeasure::Tenengrad {
+            window_px: 9,
+            stride_px: 9,
+        };
         sharpness_into(&f, &ten, &mut s, &mut out).unwrap();
         assert!((out.values.data[0] - 24.0 / 81.0).abs() < 1e-7);
     }

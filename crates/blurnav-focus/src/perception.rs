@@ -7,8 +7,8 @@ use blurnav_core::{EventSlice, Image, ThinLens};
 
 use crate::frame::check_slice;
 use crate::{
-    Command, EventFrame, FocusError, PerceptionConfig, PolicyState, SharpnessMap,
-    SharpnessScratch, WindowGrid, command_from_obstacle_mask, obstacle_mask_into, sharpness_into,
+    Command, EventFrame, FocusError, PerceptionConfig, PolicyState, SharpnessMap, SharpnessScratch,
+    WindowGrid, command_from_obstacle_mask, obstacle_mask_into, sharpness_into,
 };
 
 /// Counters of what the stream has seen.
@@ -116,7 +116,11 @@ impl Perception {
     /// taken as 0 (straight ahead).
     pub fn set_goal_bearing(&mut self, yaw_rad: f64, pitch_rad: f64) {
         self.goal_yaw_rad = if yaw_rad.is_finite() { yaw_rad } else { 0.0 };
-        self.goal_pitch_rad = if pitch_rad.is_finite() { pitch_rad } else { 0.0 };
+        self.goal_pitch_rad = if pitch_rad.is_finite() {
+            pitch_rad
+        } else {
+            0.0
+        };
     }
 
     /// The configuration in use.
@@ -186,7 +190,11 @@ impl Perception {
     /// error and then *nothing* of this slice is consumed (the state is as
     /// before the call). With `drop_invalid_events` such events are skipped
     /// and counted in [`stats`](Self::stats).
-    pub fn push(&mut self, events: EventSlice<'_>, out: &mut Vec<Command>) -> Result<(), FocusError> {
+    pub fn push(
+        &mut self,
+        events: EventSlice<'_>,
+        out: &mut Vec<Command>,
+    ) -> Result<(), FocusError> {
         self.push_with(events, |c, _| out.push(*c))
     }
 
@@ -267,13 +275,23 @@ impl Perception {
         let mut last = self.last_t_us;
         for (index, ((&t, &x), &y)) in events.t_us.iter().zip(events.x).zip(events.y).enumerate() {
             if let Some(previous_t_us) = last.filter(|&l| t < l) {
-                return Err(FocusError::OutOfOrder { index, t_us: t, previous_t_us });
+                return Err(FocusError::OutOfOrder {
+                    index,
+                    t_us: t,
+                    previous_t_us,
+                });
             }
             if t > t_max || t < t_min {
                 return Err(FocusError::TimestampOverflow { index, t_us: t });
             }
             if usize::from(x) >= w || usize::from(y) >= h {
-                return Err(FocusError::OutOfRange { index, x, y, width_px: w, height_px: h });
+                return Err(FocusError::OutOfRange {
+                    index,
+                    x,
+                    y,
+                    width_px: w,
+                    height_px: h,
+                });
             }
             last = Some(t);
         }
@@ -288,7 +306,9 @@ impl Perception {
             if end > t_us {
                 break;
             }
-            if self.frames[self.active].is_empty() && self.quiet_run >= self.config.max_quiet_windows {
+            if self.frames[self.active].is_empty()
+                && self.quiet_run >= self.config.max_quiet_windows
+            {
                 // A long quiet gap: jump to the window holding `t_us`.
                 let skip_to = t_us.div_euclid(window) * window;
                 let skipped = (i128::from(skip_to) - i128::from(start)) / i128::from(window);
@@ -319,8 +339,13 @@ impl Perception {
         // them when the previous window was empty too (long quiet gaps).
         if !(frame.is_empty() && self.products_empty) {
             // The grid matches the frame by construction, so this cannot fail.
-            if sharpness_into(frame, &self.config.measure, &mut self.scratch, &mut self.sharpness)
-                .is_err()
+            if sharpness_into(
+                frame,
+                &self.config.measure,
+                &mut self.scratch,
+                &mut self.sharpness,
+            )
+            .is_err()
             {
                 self.sharpness.values.data.fill(0.0);
             }
@@ -363,7 +388,8 @@ impl Perception {
         t_start_us: i64,
         t_end_us: i64,
     ) -> Result<Command, FocusError> {
-        self.process_window_with_info(events, t_start_us, t_end_us).map(|(c, _)| c)
+        self.process_window_with_info(events, t_start_us, t_end_us)
+            .map(|(c, _)| c)
     }
 
     /// [`process_window`](Self::process_window) returning the step details too.
@@ -374,7 +400,10 @@ impl Perception {
         t_end_us: i64,
     ) -> Result<(Command, StepInfo), FocusError> {
         if t_end_us <= t_start_us {
-            return Err(FocusError::EmptyWindow { t_start_us, t_end_us });
+            return Err(FocusError::EmptyWindow {
+                t_start_us,
+                t_end_us,
+            });
         }
         check_slice(&events)?;
         let (w, h) = (self.lens.width_px as usize, self.lens.height_px as usize);
@@ -385,13 +414,28 @@ impl Perception {
                 events.t_us.iter().zip(events.x).zip(events.y).enumerate()
             {
                 if let Some(previous_t_us) = last.filter(|&l| t < l) {
-                    return Err(FocusError::OutOfOrder { index, t_us: t, previous_t_us });
+                    return Err(FocusError::OutOfOrder {
+                        index,
+                        t_us: t,
+                        previous_t_us,
+                    });
                 }
                 if t < t_start_us || t >= t_end_us {
-                    return Err(FocusError::OutsideWindow { index, t_us: t, t_start_us, t_end_us });
+                    return Err(FocusError::OutsideWindow {
+                        index,
+                        t_us: t,
+                        t_start_us,
+                        t_end_us,
+                    });
                 }
                 if usize::from(x) >= w || usize::from(y) >= h {
-                    return Err(FocusError::OutOfRange { index, x, y, width_px: w, height_px: h });
+                    return Err(FocusError::OutOfRange {
+                        index,
+                        x,
+                        y,
+                        width_px: w,
+                        height_px: h,
+                    });
                 }
                 last = Some(t);
             }

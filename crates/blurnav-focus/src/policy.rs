@@ -336,7 +336,11 @@ fn choose_target(
             end_col: b,
             left_yaw_rad: left,
             right_yaw_rad: right,
-            clear_left_yaw_rad: if free_border(a == 0) { f64::INFINITY } else { left - half_rad },
+            clear_left_yaw_rad: if free_border(a == 0) {
+                f64::INFINITY
+            } else {
+                left - half_rad
+            },
             clear_right_yaw_rad: if free_border(b == mw) {
                 f64::NEG_INFINITY
             } else {
@@ -406,7 +410,11 @@ fn blocked_command(
     let n = state.occupancy.len();
     let (left, right) = state.occupancy.split_at(n / 2);
     let mean = |s: &[f32]| {
-        if s.is_empty() { 1.0 } else { s.iter().map(|&v| f64::from(v)).sum::<f64>() / s.len() as f64 }
+        if s.is_empty() {
+            1.0
+        } else {
+            s.iter().map(|&v| f64::from(v)).sum::<f64>() / s.len() as f64
+        }
     };
     let (l, r) = (mean(left), mean(right));
     let go_left = if l != r { l < r } else { goal_yaw >= 0.0 };

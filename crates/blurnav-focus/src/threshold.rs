@@ -24,15 +24,12 @@ pub fn otsu_threshold(values: &[f32]) -> Option<f32> {
     }
     let mut count = [0u64; OTSU_BINS];
     let mut sum = [0f64; OTSU_BINS];
-    let mut bin_min = [f32::INFINITY; OTSU_BINS];
-    let mut bin_max = [f32::NEG_INFINITY; OTSU_BINS];
     let scale = OTSU_BINS as f64 / (f64::from(hi) - f64::from(lo));
+    let bin = |v: f32| (((f64::from(v) - f64::from(lo)) * scale) as usize).min(OTSU_BINS - 1);
     for &v in values.iter().filter(|v| v.is_finite()) {
-        let b = (((f64::from(v) - f64::from(lo)) * scale) as usize).min(OTSU_BINS - 1);
+        let b = bin(v);
         count[b] += 1;
         sum[b] += f64::from(v);
-        bin_min[b] = bin_min[b].min(v);
-        bin_max[b] = bin_max[b].max(v);
     }
     let n: u64 = count.iter().sum();
     let total: f64 = sum.iter().sum();
@@ -52,8 +49,16 @@ pub fn otsu_threshold(values: &[f32]) -> Option<f32> {
         }
     }
     let (_, k) = best?;
-    let below = bin_max[k];
-    let above = bin_min[k + 1..].iter().copied().find(|v| v.is_finite())?;
+    // The classes' facing values, found in one more pass (cheaper than
+    // tracking per-bin extremes while binning).
+    let (mut below, mut above) = (f32::NEG_INFINITY, f32::INFINITY);
+    for &v in values.iter().filter(|v| v.is_finite()) {
+        if bin(v) <= k {
+            below = below.max(v);
+        } else {
+            above = above.min(v);
+        }
+    }
     Some(below + (above - below) / 2.0)
 }
 

@@ -3,6 +3,7 @@
 //! Counting allocations needs a `GlobalAlloc` implementation, which is
 //! `unsafe` by definition; this test file is the one place that needs it.
 #![allow(unsafe_code)]
+#![allow(clippy::unwrap_used)] // test helpers: a panic is the failure report
 
 mod common;
 
@@ -52,11 +53,17 @@ fn steps_allocate_nothing_after_warm_up() {
         PerceptionConfig::default(),
         PerceptionConfig {
             threshold: ThresholdRule::Percentile { p: 90.0 },
-            measure: FocusMeasure::Tenengrad { window_px: 16, stride_px: 16 },
+            measure: FocusMeasure::Tenengrad {
+                window_px: 16,
+                stride_px: 16,
+            },
             min_sharpness: 0.2,
             ..Default::default()
         },
-        PerceptionConfig { threshold: ThresholdRule::MeanStd { k: 2.0 }, ..Default::default() },
+        PerceptionConfig {
+            threshold: ThresholdRule::MeanStd { k: 2.0 },
+            ..Default::default()
+        },
     ];
     for config in configs {
         let mut p = Perception::new(&ThinLens::default(), &config).unwrap();
@@ -82,6 +89,11 @@ fn steps_allocate_nothing_after_warm_up() {
         assert!(direct.is_ok());
         assert!(out.len() >= 28 && out.len() <= 64, "{}", out.len());
         let n = ALLOCATIONS.load(Ordering::Relaxed);
-        assert_eq!(n, 0, "{n} allocations in {} steps with {config:?}", out.len() - warm + 1);
+        assert_eq!(
+            n,
+            0,
+            "{n} allocations in {} steps with {config:?}",
+            out.len() - warm + 1
+        );
     }
 }

@@ -1,4 +1,5 @@
 //! Focus measures against direct per-window computations.
+#![allow(clippy::unwrap_used)] // test helpers: a panic is the failure report
 
 use blurnav_core::Image;
 use blurnav_focus::{
@@ -26,7 +27,16 @@ fn random_frame(seed: u64, w: usize, h: usize, p: f64, max_count: u32) -> EventF
 
 #[test]
 fn integral_variance_matches_naive_f64_including_borders() {
-    let grids = [(32, 1), (32, 8), (32, 32), (8, 3), (7, 2), (5, 5), (1, 1), (13, 13)];
+    let grids = [
+        (32, 1),
+        (32, 8),
+        (32, 32),
+        (8, 3),
+        (7, 2),
+        (5, 5),
+        (1, 1),
+        (13, 13),
+    ];
     let mut scratch = SharpnessScratch::new();
     let mut out = SharpnessMap::new(WindowGrid::new(1, 1, 1, 1).unwrap());
     let mut checked = 0;
@@ -43,7 +53,10 @@ fn integral_variance_matches_naive_f64_including_borders() {
         for (window, stride) in grids {
             local_variance_into(&frame, window, stride, &mut scratch, &mut out).unwrap();
             let naive = local_variance_naive(frame.counts(), &out.grid);
-            assert_eq!((out.values.width, out.values.height), (naive.width, naive.height));
+            assert_eq!(
+                (out.values.width, out.values.height),
+                (naive.width, naive.height)
+            );
             for (k, (&fast, &slow)) in out.values.data.iter().zip(&naive.data).enumerate() {
                 let err = (f64::from(fast) - slow).abs();
                 assert!(
@@ -95,13 +108,19 @@ fn tiled_and_coarse_sliding_agree_with_dense_sliding() {
 /// Direct per-pixel energies for the gradient measures (borders replicated).
 fn naive_energy(counts: &Image<u16>, grid: &WindowGrid, tenengrad: bool) -> Image<f64> {
     let (w, h) = (counts.width as isize, counts.height as isize);
-    let e = |x: isize, y: isize| f64::from(*counts.at(x.clamp(0, w - 1) as usize, y.clamp(0, h - 1) as usize));
+    let e = |x: isize, y: isize| {
+        f64::from(*counts.at(x.clamp(0, w - 1) as usize, y.clamp(0, h - 1) as usize))
+    };
     let energy = |x: isize, y: isize| {
         if tenengrad {
             let gx = e(x + 1, y - 1) + 2.0 * e(x + 1, y) + e(x + 1, y + 1)
-                - e(x - 1, y - 1) - 2.0 * e(x - 1, y) - e(x - 1, y + 1);
+                - e(x - 1, y - 1)
+                - 2.0 * e(x - 1, y)
+                - e(x - 1, y + 1);
             let gy = e(x - 1, y + 1) + 2.0 * e(x, y + 1) + e(x + 1, y + 1)
-                - e(x - 1, y - 1) - 2.0 * e(x, y - 1) - e(x + 1, y - 1);
+                - e(x - 1, y - 1)
+                - 2.0 * e(x, y - 1)
+                - e(x + 1, y - 1);
             gx * gx + gy * gy
         } else {
             let l = 4.0 * e(x, y) - e(x - 1, y) - e(x + 1, y) - e(x, y - 1) - e(x, y + 1);
@@ -132,7 +151,10 @@ fn rate_laplacian_and_tenengrad_match_direct_sums() {
     let mut out = SharpnessMap::new(WindowGrid::new(1, 1, 1, 1).unwrap());
     for (window, stride) in [(16, 4), (9, 9), (6, 1)] {
         let grid = WindowGrid::new(53, 38, window, stride).unwrap();
-        let rate = FocusMeasure::EventRate { window_px: window as u32, stride_px: stride as u32 };
+        let rate = FocusMeasure::EventRate {
+            window_px: window as u32,
+            stride_px: stride as u32,
+        };
         sharpness_into(&frame, &rate, &mut scratch, &mut out).unwrap();
         for j in 0..grid.rows {
             let (y0, y1) = grid.window_y_px(j);
@@ -148,9 +170,15 @@ fn rate_laplacian_and_tenengrad_match_direct_sums() {
         }
         for tenengrad in [false, true] {
             let m = if tenengrad {
-                FocusMeasure::Tenengrad { window_px: window as u32, stride_px: stride as u32 }
+                FocusMeasure::Tenengrad {
+                    window_px: window as u32,
+                    stride_px: stride as u32,
+                }
             } else {
-                FocusMeasure::LaplacianEnergy { window_px: window as u32, stride_px: stride as u32 }
+                FocusMeasure::LaplacianEnergy {
+                    window_px: window as u32,
+                    stride_px: stride as u32,
+                }
             };
             sharpness_into(&frame, &m, &mut scratch, &mut out).unwrap();
             let want = naive_energy(frame.counts(), &grid, tenengrad);
@@ -185,6 +213,9 @@ fn sharp_band_has_higher_variance_than_sparse_background() {
     assert!(band > 0.1 && background < 0.01, "{band} vs {background}");
     assert!(out.value_at_px(128, 0).is_none());
     // An invalid (unvalidated) measure is an error, not a panic.
-    let bad = FocusMeasure::LocalVariance { window_px: 4, stride_px: 8 };
+    let bad = FocusMeasure::LocalVariance {
+        window_px: 4,
+        stride_px: 8,
+    };
     assert!(sharpness_into(&f, &bad, &mut SharpnessScratch::new(), &mut out).is_err());
 }

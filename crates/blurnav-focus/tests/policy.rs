@@ -1,5 +1,6 @@
 //! The shared free-space policy, on hand-made masks and through the whole
 //! defocus pipeline.
+#![allow(clippy::unwrap_used)] // test helpers: a panic is the failure report
 
 mod common;
 
@@ -30,7 +31,10 @@ fn policy(mask: &Image<u8>, goal_yaw: f64, config: &PerceptionConfig) -> Command
 }
 
 fn assert_finite(c: &Command) {
-    assert!(c.target_yaw_rad.is_finite() && c.target_pitch_rad.is_finite(), "{c:?}");
+    assert!(
+        c.target_yaw_rad.is_finite() && c.target_pitch_rad.is_finite(),
+        "{c:?}"
+    );
     assert!(c.velocity_body_mps.iter().all(|v| v.is_finite()), "{c:?}");
 }
 
@@ -64,9 +68,18 @@ fn all_blocked_gives_a_defined_brake() {
     assert_eq!(c.velocity_body_mps, [0.0, 0.0, 0.0]);
     assert_eq!(c.target_px, None);
     // With an escape speed it strafes towards the goal's side (occupancy is symmetric).
-    let config = PerceptionConfig { blocked_lateral_speed_mps: 0.5, ..Default::default() };
-    assert_eq!(policy(&full, 0.1, &config).velocity_body_mps, [0.0, 0.5, 0.0]);
-    assert_eq!(policy(&full, -0.1, &config).velocity_body_mps, [0.0, -0.5, 0.0]);
+    let config = PerceptionConfig {
+        blocked_lateral_speed_mps: 0.5,
+        ..Default::default()
+    };
+    assert_eq!(
+        policy(&full, 0.1, &config).velocity_body_mps,
+        [0.0, 0.5, 0.0]
+    );
+    assert_eq!(
+        policy(&full, -0.1, &config).velocity_body_mps,
+        [0.0, -0.5, 0.0]
+    );
     // NaN goal and an empty mask: still defined.
     let c = policy(&full, f64::NAN, &config);
     assert_finite(&c);
@@ -74,11 +87,18 @@ fn all_blocked_gives_a_defined_brake() {
     assert!(c.blocked);
     assert_finite(&c);
     // Two trunks leaving only a gap narrower than the robot: blocked too.
-    let c = policy(&band_mask(80, 60, &[(0.0, 250.0), (390.0, 640.0)]), 0.0, &PerceptionConfig {
-        fill_gap_m: 0.0,
-        ..Default::default()
-    });
-    assert!(c.blocked, "a 140 px gap is narrower than the robot's 249 px: {c:?}");
+    let c = policy(
+        &band_mask(80, 60, &[(0.0, 250.0), (390.0, 640.0)]),
+        0.0,
+        &PerceptionConfig {
+            fill_gap_m: 0.0,
+            ..Default::default()
+        },
+    );
+    assert!(
+        c.blocked,
+        "a 140 px gap is narrower than the robot's 249 px: {c:?}"
+    );
 }
 
 #[test]
@@ -86,33 +106,88 @@ fn sharp_band_gives_target_on_the_clear_side() {
     let lens = ThinLens::default();
     let config = PerceptionConfig::default();
     // A near trunk left of centre, goal ahead: go right of it, with clearance.
-    let events = synthetic_window(1, 640, 480, &[Band { x0: 200, x1: 300, density: 0.2 }], 0.001, 0, 1000);
+    let events = synthetic_window(
+        1,
+        640,
+        480,
+        &[Band {
+            x0: 200,
+            x1: 300,
+            density: 0.2,
+        }],
+        0.001,
+        0,
+        1000,
+    );
     let mut p = Perception::new(&lens, &config).unwrap();
     let c = p.process_window(events.as_slice(), 0, 1000).unwrap();
     assert!(!c.blocked);
     assert_eq!(c.events_in_window, events.len());
     let band_right_edge = column_to_yaw_rad(&lens, 300.0);
-    assert!(c.target_yaw_rad < band_right_edge - half_width_rad(), "{c:?}");
+    assert!(
+        c.target_yaw_rad < band_right_edge - half_width_rad(),
+        "{c:?}"
+    );
     assert!(c.velocity_body_mps[1] < 0.0, "right is negative y: {c:?}");
     let [u, _] = c.target_px.unwrap();
     assert!(u > 300.0 + 100.0, "{c:?}");
     // The mask marks the band and little else.
     let mask = p.obstacle_mask();
-    let at = |u: usize| mask.data.iter().skip(u / 8).step_by(80).filter(|&&m| m != 0).count();
-    assert!(at(250) > 50 && at(500) == 0 && at(100) == 0, "{} {} {}", at(250), at(500), at(100));
+    let at = |u: usize| {
+        mask.data
+            .iter()
+            .skip(u / 8)
+            .step_by(80)
+            .filter(|&&m| m != 0)
+            .count()
+    };
+    assert!(
+        at(250) > 50 && at(500) == 0 && at(100) == 0,
+        "{} {} {}",
+        at(250),
+        at(500),
+        at(100)
+    );
 
     // A trunk dead ahead: the side follows the goal bearing.
-    let events = synthetic_window(2, 640, 480, &[Band { x0: 270, x1: 370, density: 0.2 }], 0.001, 0, 1000);
+    let events = synthetic_window(
+        2,
+        640,
+        480,
+        &[Band {
+            x0: 270,
+            x1: 370,
+            density: 0.2,
+        }],
+        0.001,
+        0,
+        1000,
+    );
     for goal in [0.3, -0.3] {
         let mut p = Perception::new(&lens, &config).unwrap();
         p.set_goal_bearing(goal, 0.0);
         let c = p.process_window(events.as_slice(), 0, 1000).unwrap();
         assert!(!c.blocked);
         assert!(c.target_yaw_rad * goal > 0.0, "goal {goal}: {c:?}");
-        assert!(c.target_yaw_rad.abs() > column_to_yaw_rad(&lens, 270.0), "{c:?}");
+        assert!(
+            c.target_yaw_rad.abs() > column_to_yaw_rad(&lens, 270.0),
+            "{c:?}"
+        );
     }
     // The trunk far off to the side does not disturb a clear goal bearing.
-    let events = synthetic_window(3, 640, 480, &[Band { x0: 0, x1: 90, density: 0.2 }], 0.001, 0, 1000);
+    let events = synthetic_window(
+        3,
+        640,
+        480,
+        &[Band {
+            x0: 0,
+            x1: 90,
+            density: 0.2,
+        }],
+        0.001,
+        0,
+        1000,
+    );
     let mut p = Perception::new(&lens, &config).unwrap();
     let c = p.process_window(events.as_slice(), 0, 1000).unwrap();
     assert_eq!(c.target_yaw_rad, 0.0, "{c:?}");
@@ -129,7 +204,10 @@ fn noise_alone_is_not_an_obstacle() {
         let c = p.process_window(events.as_slice(), 0, 1000).unwrap();
         assert!(!c.blocked);
         assert_eq!(c.target_yaw_rad, 0.1, "{c:?}");
-        assert_eq!(p.obstacle_mask().data.iter().filter(|&&m| m != 0).count(), 0);
+        assert_eq!(
+            p.obstacle_mask().data.iter().filter(|&&m| m != 0).count(),
+            0
+        );
     }
 }
 
@@ -142,12 +220,22 @@ fn hole_inside_a_trunk_outline_is_filled() {
     let half = 0.2 * 622.222 / 0.8;
     let (u0, u1) = (320.0 - half, 320.0 + half);
     let mask = band_mask(80, 60, &[(u0, u0 + 16.0), (u1 - 16.0, u1)]);
-    let unfilled = policy(&mask, 0.0, &PerceptionConfig { fill_gap_m: 0.0, ..Default::default() });
+    let unfilled = policy(
+        &mask,
+        0.0,
+        &PerceptionConfig {
+            fill_gap_m: 0.0,
+            ..Default::default()
+        },
+    );
     assert_eq!(unfilled.target_yaw_rad, 0.0, "the trap: {unfilled:?}");
     let c = policy(&mask, 0.0, &PerceptionConfig::default());
     assert!(!c.blocked);
     let lens = ThinLens::default();
-    assert!(c.target_yaw_rad.abs() > column_to_yaw_rad(&lens, u0), "{c:?}");
+    assert!(
+        c.target_yaw_rad.abs() > column_to_yaw_rad(&lens, u0),
+        "{c:?}"
+    );
 }
 
 #[test]
@@ -174,7 +262,10 @@ fn policy_is_resolution_agnostic() {
     let full = band_mask(640, 480, &[(160.0, 320.0)]);
     let a = policy(&coarse, 0.05, &config);
     let b = policy(&full, 0.05, &config);
-    assert!((a.target_yaw_rad - b.target_yaw_rad).abs() < 1e-12, "{a:?} vs {b:?}");
+    assert!(
+        (a.target_yaw_rad - b.target_yaw_rad).abs() < 1e-12,
+        "{a:?} vs {b:?}"
+    );
     assert!(a.target_yaw_rad < column_to_yaw_rad(&ThinLens::default(), 320.0));
 }
 
@@ -193,7 +284,10 @@ fn hysteresis_keeps_the_chosen_side() {
     let second = command_from_obstacle_mask(&drifted, 0.0, 0.0, &lens, &config, &mut state);
     assert!(second.target_yaw_rad > 0.0, "{second:?}");
     // Without hysteresis it flips.
-    let no_penalty = PerceptionConfig { switch_penalty_rad: 0.0, ..config.clone() };
+    let no_penalty = PerceptionConfig {
+        switch_penalty_rad: 0.0,
+        ..config.clone()
+    };
     let mut state = PolicyState::new();
     command_from_obstacle_mask(&centred, 0.0, 0.0, &lens, &no_penalty, &mut state);
     let flipped = command_from_obstacle_mask(&drifted, 0.0, 0.0, &lens, &no_penalty, &mut state);

@@ -1,4 +1,5 @@
 //! The streaming API: slicing invariance, window alignment, bad input.
+#![allow(clippy::unwrap_used)] // test helpers: a panic is the failure report
 
 mod common;
 
@@ -42,13 +43,26 @@ fn command_stream_is_independent_of_slicing() {
     let first_end = T0_US.div_euclid(1000) * 1000 + 1000;
     assert_eq!(whole.first().map(|c| c.t_us), Some(first_end));
     let last_t = *events.t_us.last().unwrap();
-    assert_eq!(whole.last().map(|c| c.t_us), Some(last_t.div_euclid(1000) * 1000 + 1000));
+    assert_eq!(
+        whole.last().map(|c| c.t_us),
+        Some(last_t.div_euclid(1000) * 1000 + 1000)
+    );
     assert!(whole.windows(2).all(|w| w[1].t_us == w[0].t_us + 1000));
-    assert_eq!(whole.iter().map(|c| c.events_in_window).sum::<usize>(), events.len());
+    assert_eq!(
+        whole.iter().map(|c| c.events_in_window).sum::<usize>(),
+        events.len()
+    );
     // The quiet stretch gives empty windows, which the policy answers
     // with the goal bearing.
-    assert!(whole.iter().any(|c| c.events_in_window == 0 && c.target_yaw_rad == 0.05));
-    assert!(whole.iter().any(|c| c.target_yaw_rad != 0.05), "the trunk must matter");
+    assert!(
+        whole
+            .iter()
+            .any(|c| c.events_in_window == 0 && c.target_yaw_rad == 0.05)
+    );
+    assert!(
+        whole.iter().any(|c| c.target_yaw_rad != 0.05),
+        "the trunk must matter"
+    );
 
     // 1 µs slices: cut at every timestamp step, empty slices included.
     let mut cuts = Vec::new();
@@ -77,7 +91,9 @@ fn command_stream_is_independent_of_slicing() {
     let mut p = perception();
     for c in &whole {
         let (a, b) = events.time_range(c.t_us - 1000, c.t_us);
-        let direct = p.process_window(events.slice(a, b), c.t_us - 1000, c.t_us).unwrap();
+        let direct = p
+            .process_window(events.slice(a, b), c.t_us - 1000, c.t_us)
+            .unwrap();
         assert_eq!(&direct, c);
     }
 }
@@ -91,10 +107,15 @@ fn advance_to_closes_quiet_windows_and_then_rejects_older_events() {
     assert!(out.is_empty());
     let end = T0_US.div_euclid(1000) * 1000 + 3000;
     p.advance_to(end, &mut out);
-    assert_eq!(out.iter().map(|c| c.t_us).collect::<Vec<_>>(), [end - 2000, end - 1000, end]);
+    assert_eq!(
+        out.iter().map(|c| c.t_us).collect::<Vec<_>>(),
+        [end - 2000, end - 1000, end]
+    );
     assert_eq!(out[0].events_in_window, 10);
     let err = p.push(events.slice(10, 11), &mut out).unwrap_err();
-    assert!(matches!(err, FocusError::OutOfOrder { index: 0, previous_t_us, .. } if previous_t_us == end));
+    assert!(
+        matches!(err, FocusError::OutOfOrder { index: 0, previous_t_us, .. } if previous_t_us == end)
+    );
     // Before any event there is nothing to close.
     let mut fresh = perception();
     fresh.advance_to(10_000, &mut out);
@@ -120,7 +141,11 @@ fn bad_events_are_errors_and_consume_nothing() {
     let err = p.push(bad.slice(n, n + 10), &mut got).unwrap_err();
     assert_eq!(
         err,
-        FocusError::OutOfOrder { index: 5, t_us: bad.t_us[n + 5], previous_t_us: bad.t_us[n + 4] }
+        FocusError::OutOfOrder {
+            index: 5,
+            t_us: bad.t_us[n + 5],
+            previous_t_us: bad.t_us[n + 4]
+        }
     );
     assert!(err.to_string().contains("event 5"), "{err}");
     p.flush(&mut got);
@@ -129,15 +154,31 @@ fn bad_events_are_errors_and_consume_nothing() {
     // Off the sensor.
     let mut bad = events.clone();
     bad.x[3] = 640;
-    let err = perception().push(bad.slice(0, 10), &mut Vec::new()).unwrap_err();
-    assert_eq!(err, FocusError::OutOfRange { index: 3, x: 640, y: bad.y[3], width_px: 640, height_px: 480 });
+    let err = perception()
+        .push(bad.slice(0, 10), &mut Vec::new())
+        .unwrap_err();
+    assert_eq!(
+        err,
+        FocusError::OutOfRange {
+            index: 3,
+            x: 640,
+            y: bad.y[3],
+            width_px: 640,
+            height_px: 480
+        }
+    );
     assert!(err.to_string().contains("(640,"), "{err}");
 
     // Timestamps at the end of the i64 range.
     let mut bad = events.clone();
     bad.t_us[0] = i64::MAX;
-    let err = perception().push(bad.slice(0, 1), &mut Vec::new()).unwrap_err();
-    assert!(matches!(err, FocusError::TimestampOverflow { index: 0, .. }), "{err}");
+    let err = perception()
+        .push(bad.slice(0, 1), &mut Vec::new())
+        .unwrap_err();
+    assert!(
+        matches!(err, FocusError::TimestampOverflow { index: 0, .. }),
+        "{err}"
+    );
 
     // Arrays of different lengths.
     let s = events.as_slice();
@@ -149,16 +190,27 @@ fn bad_events_are_errors_and_consume_nothing() {
 
     // process_window: outside the window, reversed window.
     let mut p = perception();
-    let err = p.process_window(events.slice(0, 10), T0_US + 1, T0_US + 1000).unwrap_err();
-    assert!(matches!(err, FocusError::OutsideWindow { index: 0, .. }), "{err}");
-    assert!(matches!(p.process_window(s, 5, 5), Err(FocusError::EmptyWindow { .. })));
+    let err = p
+        .process_window(events.slice(0, 10), T0_US + 1, T0_US + 1000)
+        .unwrap_err();
+    assert!(
+        matches!(err, FocusError::OutsideWindow { index: 0, .. }),
+        "{err}"
+    );
+    assert!(matches!(
+        p.process_window(s, 5, 5),
+        Err(FocusError::EmptyWindow { .. })
+    ));
 }
 
 #[test]
 fn drop_mode_counts_bad_events_and_keeps_the_good_stream() {
     let events = recording();
     let n = 3000;
-    let config = PerceptionConfig { drop_invalid_events: true, ..Default::default() };
+    let config = PerceptionConfig {
+        drop_invalid_events: true,
+        ..Default::default()
+    };
     let mut want = Vec::new();
     let mut p = Perception::new(&ThinLens::default(), &config).unwrap();
     p.push(events.slice(0, n), &mut want).unwrap();
@@ -169,10 +221,16 @@ fn drop_mode_counts_bad_events_and_keeps_the_good_stream() {
     for i in 0..n {
         dirty.push(events.get(i));
         if i == 100 {
-            dirty.push(blurnav_core::Event { x: 700, ..events.get(i) });
+            dirty.push(blurnav_core::Event {
+                x: 700,
+                ..events.get(i)
+            });
         }
         if i == 2000 {
-            dirty.push(blurnav_core::Event { t_us: events.t_us[0], ..events.get(i) });
+            dirty.push(blurnav_core::Event {
+                t_us: events.t_us[0],
+                ..events.get(i)
+            });
         }
     }
     let mut got = Vec::new();
@@ -181,7 +239,10 @@ fn drop_mode_counts_bad_events_and_keeps_the_good_stream() {
     p.flush(&mut got);
     assert_eq!(got, want);
     let stats = p.stats();
-    assert_eq!((stats.dropped_out_of_range, stats.dropped_out_of_order), (1, 1));
+    assert_eq!(
+        (stats.dropped_out_of_range, stats.dropped_out_of_order),
+        (1, 1)
+    );
     assert_eq!(stats.events, n as u64);
 }
 
@@ -191,7 +252,10 @@ fn long_quiet_gaps_are_skipped_and_counted() {
     // The same two windows again 5 s later.
     let later = common::synthetic_recording(8, 5_000_000, 2, &[]);
     events.extend_from(&later);
-    let config = PerceptionConfig { max_quiet_windows: 10, ..Default::default() };
+    let config = PerceptionConfig {
+        max_quiet_windows: 10,
+        ..Default::default()
+    };
     let run = |cuts: &[usize]| {
         let mut p = Perception::new(&ThinLens::default(), &config).unwrap();
         let mut out = Vec::new();
@@ -215,14 +279,22 @@ fn long_quiet_gaps_are_skipped_and_counted() {
 fn random_garbage_never_panics() {
     let mut rng = Pcg64::seed_from_u64(5);
     for drop in [false, true] {
-        let config = PerceptionConfig { drop_invalid_events: drop, ..Default::default() };
+        let config = PerceptionConfig {
+            drop_invalid_events: drop,
+            ..Default::default()
+        };
         let mut p = Perception::new(&ThinLens::default(), &config).unwrap();
         let mut out = Vec::new();
         for _ in 0..200 {
             let mut b = EventBuffer::new();
             for _ in 0..rng.random_range(0..50) {
                 b.push(blurnav_core::Event {
-                    t_us: rng.random_range(-5_000i64..5_000) * if rng.random_bool(0.01) { i64::MAX / 8000 } else { 1 },
+                    t_us: rng.random_range(-5_000i64..5_000)
+                        * if rng.random_bool(0.01) {
+                            i64::MAX / 8000
+                        } else {
+                            1
+                        },
                     x: rng.random_range(0..700),
                     y: rng.random_range(0..520),
                     on: rng.random(),

@@ -9,7 +9,7 @@
 //! synthetic data only.
 
 use std::hint::black_box;
-use std::io::{BufReader, Cursor, Read};
+use std::io::{BufReader, Read};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -27,7 +27,10 @@ fn data_dir() -> Option<PathBuf> {
 fn split_percent_header(bytes: &[u8]) -> (Vec<u8>, Vec<u8>) {
     let mut at = 0;
     while bytes.get(at) == Some(&b'%') {
-        let nl = bytes[at..].iter().position(|&b| b == b'\n').map_or(bytes.len(), |p| at + p + 1);
+        let nl = bytes[at..]
+            .iter()
+            .position(|&b| b == b'\n')
+            .map_or(bytes.len(), |p| at + p + 1);
         let end = &bytes[at..nl] == b"% end\n";
         at = nl;
         if end {
@@ -41,11 +44,13 @@ struct Case {
     name: &'static str,
     format: Format,
     bytes: Vec<u8>,
+    shared: std::sync::Arc<[u8]>,
     events: usize,
 }
 
 fn count(bytes: &[u8], format: Format) -> usize {
-    let mut r = EventReader::from_bytes(bytes.to_vec(), Some(format), Path::new("bench")).expect("open");
+    let mut r =
+        EventReader::from_bytes(bytes.to_vec(), Some(format), Path::new("bench")).expect("open");
     let mut b = EventBuffer::new();
     let mut n = 0;
     while r.next_batch(&mut b).expect("decode") {
@@ -64,31 +69,39 @@ fn repeated_raw(dir: &Path, file: &str, format: Format, name: &'static str) -> C
         out.extend_from_slice(&body);
     }
     let events = count(&out, format);
-    Case { name, format, bytes: out, events }
+    Case {
+        name,
+        format,
+        shared: out.clone().into(),
+        bytes: out,
+        events,
+    }
 }
 
 /// The DVXplorer recording's events, repeated (shifted in time), written by
-/// our AEDAT4 writer with LZ4 into memory.
+/// our AEDAT4 writer with LZ4 (packets of 4096 events) into memory.
 fn repeated_aedat4(dir: &Path) -> Case {
-    let (meta, ev) = blurnav_io::read_all(&dir.join("aedat4/dvxplorer_lite_tonic.aedat4"), None).expect("read");
+    let (meta, ev) =
+        blurnav_io::read_all(&dir.join("aedat4/dvxplorer_lite_tonic.aedat4"), None).expect("read");
     let reps = MIN_EVENTS.div_ceil(ev.len());
     let span = ev.t_us[ev.len() - 1] - ev.t_us[0] + 1;
-    let mut sink = Cursor::new(Vec::new());
-    {
-        let boxed: Box<dyn blurnav_io::Sink> = Box::new(&mut sink);
-        let mut w = blurnav_io::EventWriter::to_sink(boxed, Format::Aedat4, &meta, Path::new("mem")).expect("w");
-        let mut shifted = ev.clone();
-        for k in 0..reps as i64 {
-            for (t, t0) in shifted.t_us.iter_mut().zip(&ev.t_us) {
-                *t = t0 + k * span;
-            }
-            w.write_batch(&shifted).expect("write");
+    let mut all = EventBuffer::with_capacity(reps * ev.len());
+    for k in 0..reps as i64 {
+        for i in 0..ev.len() {
+            let mut e = ev.get(i);
+            e.t_us += k * span;
+            all.push(e);
         }
-        w.finish().expect("finish");
     }
-    let bytes = sink.into_inner();
+    let bytes = blurnav_io::encode_to_vec(Format::Aedat4, &meta, &all).expect("encode");
     let events = count(&bytes, Format::Aedat4);
-    Case { name: "AEDAT4 (LZ4)", format: Format::Aedat4, bytes, events }
+    Case {
+        name: "AEDAT4 (LZ4)",
+        format: Format::Aedat4,
+        shared: bytes.clone().into(),
+        bytes,
+        events,
+    }
 }
 
 fn cases() -> Vec<Case> {
@@ -96,22 +109,32 @@ fn cases() -> Vec<Case> {
         eprintln!("../shared/data is absent: benchmarking synthetic EVT 3.0 only");
         let mut ev = EventBuffer::new();
         for i in 0..MIN_EVENTS as i64 {
-            ev.push(Event { t_us: i / 4, x: (i % 1280) as u16, y: (i / 1280 % 720) as u16, on: i % 3 == 0 });
+            ev.push(Event {
+                t_us: i / 4,
+                x: (i % 1280) as u16,
+                y: (i / 1280 % 720) as u16,
+                on: i % 3 == 0,
+            });
         }
-        let mut sink = Cursor::new(Vec::new());
-        {
-            let boxed: Box<dyn blurnav_io::Sink> = Box::new(&mut sink);
-            let meta = Metadata::new(Format::Evt3);
-            let mut w = blurnav_io::EventWriter::to_sink(boxed, Format::Evt3, &meta, Path::new("m")).expect("w");
-            w.write_batch(&ev).expect("write");
-            w.finish().expect("finish");
-        }
-        let bytes = sink.into_inner();
-        return vec![Case { name: "EVT 3.0 (synthetic)", format: Format::Evt3, events: count(&bytes, Format::Evt3), bytes }];
+        let bytes = blurnav_io::encode_to_vec(Format::Evt3, &Metadata::new(Format::Evt3), &ev)
+            .expect("encode");
+        let events = count(&bytes, Format::Evt3);
+        return vec![Case {
+            name: "EVT 3.0 (synthetic)",
+            format: Format::Evt3,
+            events,
+            shared: bytes.clone().into(),
+            bytes,
+        }];
     };
     vec![
         repeated_aedat4(&dir),
-        repeated_raw(&dir, "evt3/gen41_evk3_expelliarmus.raw", Format::Evt3, "EVT 3.0"),
+        repeated_raw(
+            &dir,
+            "evt3/gen41_evk3_expelliarmus.raw",
+            Format::Evt3,
+            "EVT 3.0",
+        ),
         repeated_raw(&dir, "evt2/gen3_faery.raw", Format::Evt2, "EVT 2.0"),
     ]
 }
@@ -147,7 +170,8 @@ fn naive(case: &Case) -> usize {
             let (_, body) = split_percent_header(&case.bytes);
             let mut r = BufReader::new(&body[..]);
             let mut w = [0u8; 2];
-            let (mut started, mut hi, mut base, mut t, mut y, mut bx, mut pol) = (false, 0u32, 0i64, 0i64, 0u16, 0u32, false);
+            let (mut started, mut hi, mut base, mut t, mut y, mut bx, mut pol) =
+                (false, 0u32, 0i64, 0i64, 0u16, 0u32, false);
             while r.read_exact(&mut w).is_ok() {
                 let w = u16::from_le_bytes(w);
                 let p = u32::from(w & 0xfff);
@@ -163,7 +187,12 @@ fn naive(case: &Case) -> usize {
                 }
                 match k {
                     0 => y = (p & 2047) as u16,
-                    2 => out.push(Event { t_us: t, x: (p & 2047) as u16, y, on: p & 2048 != 0 }),
+                    2 => out.push(Event {
+                        t_us: t,
+                        x: (p & 2047) as u16,
+                        y,
+                        on: p & 2048 != 0,
+                    }),
                     3 => {
                         bx = p & 2047;
                         pol = p & 2048 != 0;
@@ -172,7 +201,12 @@ fn naive(case: &Case) -> usize {
                         let bits = if k == 4 { 12 } else { 8 };
                         for i in 0..bits {
                             if p & (1 << i) != 0 {
-                                out.push(Event { t_us: t, x: (bx + i) as u16, y, on: pol });
+                                out.push(Event {
+                                    t_us: t,
+                                    x: (bx + i) as u16,
+                                    y,
+                                    on: pol,
+                                });
                             }
                         }
                         bx += bits;
@@ -194,11 +228,17 @@ fn naive(case: &Case) -> usize {
             let hlen = u32::from_le_bytes([b[14], b[15], b[16], b[17]]) as usize;
             let mut at = 18 + hlen;
             while at + 8 <= b.len() {
-                let size = i32::from_le_bytes([b[at + 4], b[at + 5], b[at + 6], b[at + 7]]) as usize;
-                let Some(payload) = b.get(at + 8..at + 8 + size) else { break };
+                let size =
+                    i32::from_le_bytes([b[at + 4], b[at + 5], b[at + 6], b[at + 7]]) as usize;
+                let Some(payload) = b.get(at + 8..at + 8 + size) else {
+                    break;
+                };
                 at += 8 + size;
                 let mut plain = Vec::new();
-                if lz4_flex::frame::FrameDecoder::new(payload).read_to_end(&mut plain).is_err() {
+                if lz4_flex::frame::FrameDecoder::new(payload)
+                    .read_to_end(&mut plain)
+                    .is_err()
+                {
                     break; // the data table at the end is not a packet
                 }
                 let n = u32::from_le_bytes([plain[28], plain[29], plain[30], plain[31]]) as usize;
@@ -219,8 +259,9 @@ fn naive(case: &Case) -> usize {
 }
 
 fn ours(case: &Case) -> usize {
-    let mut r = EventReader::from_source(Box::new(Cursor::new(&case.bytes[..]).clone_into_vec()), Some(case.format), Path::new("bench"))
-        .expect("open");
+    // A shared, uncopied view of the bytes, as the naive decoder has.
+    let src = Box::new(std::io::Cursor::new(case.shared.clone()));
+    let mut r = EventReader::from_source(src, Some(case.format), Path::new("bench")).expect("open");
     let mut b = EventBuffer::with_capacity(1 << 16);
     let mut n = 0;
     while r.next_batch(&mut b).expect("decode") {
@@ -228,15 +269,6 @@ fn ours(case: &Case) -> usize {
         black_box(&b);
     }
     n
-}
-
-trait CloneIntoVec {
-    fn clone_into_vec(self) -> Cursor<Vec<u8>>;
-}
-impl CloneIntoVec for Cursor<&[u8]> {
-    fn clone_into_vec(self) -> Cursor<Vec<u8>> {
-        Cursor::new(self.into_inner().to_vec())
-    }
 }
 
 fn best_mev_s(events: usize, mut f: impl FnMut() -> usize) -> f64 {
@@ -252,7 +284,10 @@ fn best_mev_s(events: usize, mut f: impl FnMut() -> usize) -> f64 {
 
 fn main() {
     println!("decode throughput, single thread, best of 3 (file bytes in memory):");
-    println!("{:<22} {:>12} {:>12} {:>14} {:>8}", "format", "events", "ours Mev/s", "naive Mev/s", "ratio");
+    println!(
+        "{:<22} {:>12} {:>12} {:>14} {:>8}",
+        "format", "events", "ours Mev/s", "naive Mev/s", "ratio"
+    );
     for c in cases() {
         let ours_rate = best_mev_s(c.events, || ours(&c));
         let naive_rate = best_mev_s(c.events, || naive(&c));
@@ -271,6 +306,10 @@ fn main() {
 #[divan::bench(sample_count = 5)]
 fn evt3_decode_ours(bencher: divan::Bencher) {
     let all = cases();
-    let Some(c) = all.iter().find(|c| c.format == Format::Evt3) else { return };
-    bencher.counter(divan::counter::ItemsCount::new(c.events)).bench(|| ours(c));
+    let Some(c) = all.iter().find(|c| c.format == Format::Evt3) else {
+        return;
+    };
+    bencher
+        .counter(divan::counter::ItemsCount::new(c.events))
+        .bench(|| ours(c));
 }

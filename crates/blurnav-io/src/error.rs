@@ -80,23 +80,44 @@ pub enum IoError {
 #[derive(Debug)]
 pub(crate) enum Fault {
     Io(std::io::Error),
-    Byte { offset: u64, reason: String },
-    Line { line: u64, reason: String },
-    Event { index: u64, reason: String },
-    Unsupported { format: crate::Format, reason: String },
+    Byte {
+        offset: u64,
+        reason: String,
+    },
+    Line {
+        line: u64,
+        reason: String,
+    },
+    Event {
+        index: u64,
+        reason: String,
+    },
+    Unsupported {
+        format: crate::Format,
+        reason: String,
+    },
 }
 
 impl Fault {
     pub(crate) fn byte(offset: u64, reason: impl Into<String>) -> Self {
-        Fault::Byte { offset, reason: reason.into() }
+        Fault::Byte {
+            offset,
+            reason: reason.into(),
+        }
     }
 
     pub(crate) fn line(line: u64, reason: impl Into<String>) -> Self {
-        Fault::Line { line, reason: reason.into() }
+        Fault::Line {
+            line,
+            reason: reason.into(),
+        }
     }
 
     pub(crate) fn event(index: u64, reason: impl Into<String>) -> Self {
-        Fault::Event { index, reason: reason.into() }
+        Fault::Event {
+            index,
+            reason: reason.into(),
+        }
     }
 
     /// Attach the file name.
@@ -104,10 +125,22 @@ impl Fault {
         let path = path.to_path_buf();
         match self {
             Fault::Io(source) => IoError::Io { path, source },
-            Fault::Byte { offset, reason } => IoError::Malformed { path, offset, reason },
+            Fault::Byte { offset, reason } => IoError::Malformed {
+                path,
+                offset,
+                reason,
+            },
             Fault::Line { line, reason } => IoError::Line { path, line, reason },
-            Fault::Event { index, reason } => IoError::Unrepresentable { path, index, reason },
-            Fault::Unsupported { format, reason } => IoError::Unsupported { path, format, reason },
+            Fault::Event { index, reason } => IoError::Unrepresentable {
+                path,
+                index,
+                reason,
+            },
+            Fault::Unsupported { format, reason } => IoError::Unsupported {
+                path,
+                format,
+                reason,
+            },
         }
     }
 }

@@ -95,11 +95,16 @@ impl Format {
     /// extension only when the content is not conclusive.
     pub fn detect(path: &Path) -> Result<Format, IoError> {
         let mut head = Vec::with_capacity(SNIFF_BYTES);
-        let file = std::fs::File::open(path)
-            .map_err(|source| IoError::Io { path: path.to_path_buf(), source })?;
+        let file = std::fs::File::open(path).map_err(|source| IoError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
         file.take(SNIFF_BYTES as u64)
             .read_to_end(&mut head)
-            .map_err(|source| IoError::Io { path: path.to_path_buf(), source })?;
+            .map_err(|source| IoError::Io {
+                path: path.to_path_buf(),
+                source,
+            })?;
         let ext = path.extension().and_then(|e| e.to_str());
         Format::detect_bytes(&head, ext).ok_or_else(|| IoError::UnknownFormat {
             path: path.to_path_buf(),
@@ -197,12 +202,18 @@ fn detect_prophesee(head: &[u8]) -> Option<Format> {
 fn detect_text(head: &[u8]) -> Option<Format> {
     // Cut at the last newline so a multi-byte character split by the sniff
     // window does not make valid UTF-8 look binary.
-    let cut = head.iter().rposition(|&b| b == b'\n').map_or(head.len(), |i| i + 1);
+    let cut = head
+        .iter()
+        .rposition(|&b| b == b'\n')
+        .map_or(head.len(), |i| i + 1);
     let text = std::str::from_utf8(&head[..cut]).ok()?;
     if text.bytes().any(|b| b < 0x09 || (b > 0x0d && b < 0x20)) {
         return None;
     }
-    let first = text.lines().map(str::trim).find(|l| !l.is_empty() && !l.starts_with('#'))?;
+    let first = text
+        .lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty() && !l.starts_with('#'))?;
     if first.contains(',') {
         return Some(Format::Csv);
     }
@@ -212,8 +223,11 @@ fn detect_text(head: &[u8]) -> Option<Format> {
 }
 
 fn describe_head(head: &[u8], ext: Option<&str>) -> String {
-    let shown: String =
-        head.iter().take(16).map(|&b| if b.is_ascii_graphic() { b as char } else { '.' }).collect();
+    let shown: String = head
+        .iter()
+        .take(16)
+        .map(|&b| if b.is_ascii_graphic() { b as char } else { '.' })
+        .collect();
     format!("first bytes {shown:?}, extension {:?}", ext.unwrap_or(""))
 }
 
@@ -265,16 +279,34 @@ mod tests {
 
     #[test]
     fn content_beats_extension() {
-        assert_eq!(Format::detect_bytes(b"#!AER-DAT4.0\r\n", Some("txt")), Some(Format::Aedat4));
-        assert_eq!(Format::detect_bytes(b"% evt 3.0\n% end\n", Some("dat")), Some(Format::Evt3));
+        assert_eq!(
+            Format::detect_bytes(b"#!AER-DAT4.0\r\n", Some("txt")),
+            Some(Format::Aedat4)
+        );
+        assert_eq!(
+            Format::detect_bytes(b"% evt 3.0\n% end\n", Some("dat")),
+            Some(Format::Evt3)
+        );
         assert_eq!(
             Format::detect_bytes(b"% format EVT21;height=720;width=1280\n", None),
             Some(Format::Evt21)
         );
-        assert_eq!(Format::detect_bytes(b"% Version 2\n\x00\x08", None), Some(Format::Dat));
-        assert_eq!(Format::detect_bytes(b"0.1 3 4 1\n", Some("csv")), Some(Format::Text));
-        assert_eq!(Format::detect_bytes(b"t_us,x,y,p\n1,2,3,1\n", None), Some(Format::Csv));
-        assert_eq!(Format::detect_bytes(b"\x00\x01\x02", Some("npy")), Some(Format::Npy));
+        assert_eq!(
+            Format::detect_bytes(b"% Version 2\n\x00\x08", None),
+            Some(Format::Dat)
+        );
+        assert_eq!(
+            Format::detect_bytes(b"0.1 3 4 1\n", Some("csv")),
+            Some(Format::Text)
+        );
+        assert_eq!(
+            Format::detect_bytes(b"t_us,x,y,p\n1,2,3,1\n", None),
+            Some(Format::Csv)
+        );
+        assert_eq!(
+            Format::detect_bytes(b"\x00\x01\x02", Some("npy")),
+            Some(Format::Npy)
+        );
         assert_eq!(Format::detect_bytes(b"\x00\x01\x02", Some("raw")), None);
     }
 }

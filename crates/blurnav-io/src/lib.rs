@@ -41,6 +41,7 @@ mod format;
 mod meta;
 mod npy;
 mod reader;
+mod stats;
 mod text;
 mod writer;
 
@@ -53,6 +54,7 @@ pub use error::IoError;
 pub use format::{ALL_FORMATS, Format};
 pub use meta::Metadata;
 pub use reader::{DEFAULT_BATCH_EVENTS, EventReader, Source};
+pub use stats::{RecordingStats, StatsAccumulator, summarize};
 pub use writer::{EventWriter, Sink};
 
 use error::{FResult, Fault};
@@ -64,8 +66,10 @@ pub fn open(path: &Path, format: Option<Format>) -> Result<EventReader, IoError>
         Some(f) => f,
         None => Format::detect(path)?,
     };
-    let file = std::fs::File::open(path)
-        .map_err(|source| IoError::Io { path: path.to_path_buf(), source })?;
+    let file = std::fs::File::open(path).map_err(|source| IoError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
     EventReader::from_source(Box::new(file), Some(format), path)
 }
 
@@ -108,7 +112,11 @@ pub fn create_aedat4_writer(
 ) -> Result<EventWriter, IoError> {
     let encoder = aedat4::Aedat4Encoder::new(writer::file_sink(path)?, meta, compression)
         .map_err(|f| f.at(path))?;
-    Ok(EventWriter::from_encoder(Box::new(encoder), Format::Aedat4, path))
+    Ok(EventWriter::from_encoder(
+        Box::new(encoder),
+        Format::Aedat4,
+        path,
+    ))
 }
 
 /// Write a whole recording.
@@ -123,9 +131,27 @@ pub fn write_all(
     w.finish()
 }
 
+/// Encode a whole recording into memory (tests, benchmarks, network use).
+pub fn encode_to_vec(
+    format: Format,
+    meta: &Metadata,
+    events: &EventBuffer,
+) -> Result<Vec<u8>, IoError> {
+    let shared = writer::SharedCursor::default();
+    let name = Path::new("<memory>");
+    let mut w = EventWriter::to_sink(Box::new(shared.clone()), format, meta, name)?;
+    w.write_batch(events)?;
+    w.finish()?;
+    Ok(shared.take())
+}
+
 /// The output format an extension names (writers have no content to sniff).
 pub fn format_for_output(path: &Path) -> Result<Format, IoError> {
-    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
     if ext == "raw" {
         return Ok(Format::Evt3);
     }
@@ -164,7 +190,11 @@ pub(crate) fn encoder_for(
         Format::Text | Format::Csv => Box::new(text::TextEncoder::new(format, sink, meta)?),
         Format::Npy => Box::new(npy::NpyEncoder::new(sink)?),
         Format::Evt2 => Box::new(evt::Evt2Encoder::new(sink, meta)?),
-        Format::Aedat4 => Box::new(aedat4::Aedat4Encoder::new(sink, meta, Aedat4Compression::Lz4)?),
+        Format::Aedat4 => Box::new(aedat4::Aedat4Encoder::new(
+            sink,
+            meta,
+            Aedat4Compression::Lz4,
+        )?),
         Format::Evt3 => Box::new(evt::Evt3Encoder::new(sink, meta)?),
         f => {
             return Err(Fault::Unsupported {

@@ -30,7 +30,10 @@ pub struct Metadata {
 impl Metadata {
     /// Empty metadata for `format`.
     pub fn new(format: Format) -> Self {
-        Metadata { format, ..Metadata::default() }
+        Metadata {
+            format,
+            ..Metadata::default()
+        }
     }
 
     /// Set the sensor size.
@@ -53,7 +56,10 @@ impl Metadata {
 
     /// First value of header field `key` (exact match).
     pub fn header_value(&self, key: &str) -> Option<&str> {
-        self.header.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str())
+        self.header
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v.as_str())
     }
 }
 
@@ -107,7 +113,12 @@ pub(crate) fn format_date_time(us: i64) -> String {
     let s = us.div_euclid(1_000_000);
     let (days, sod) = (s.div_euclid(86_400), s.rem_euclid(86_400));
     let (y, m, d) = civil_from_days(days);
-    format!("{y:04}-{m:02}-{d:02} {:02}:{:02}:{:02}", sod / 3600, sod / 60 % 60, sod % 60)
+    format!(
+        "{y:04}-{m:02}-{d:02} {:02}:{:02}:{:02}",
+        sod / 3600,
+        sod / 60 % 60,
+        sod % 60
+    )
 }
 
 #[cfg(test)]
@@ -118,8 +129,16 @@ mod tests {
     fn dates_round_trip() {
         assert_eq!(parse_date_time_us("1970-01-01 00:00:01"), Some(1_000_000));
         // 2020-09-25 07:48:31 UTC = 1601020111 s (known epoch value).
-        assert_eq!(parse_date_time_us("2020-09-25 07:48:31"), Some(1_601_020_111_000_000));
-        for us in [0i64, 1_601_020_111_000_000, 951_782_400_000_000, 4_102_444_799_000_000] {
+        assert_eq!(
+            parse_date_time_us("2020-09-25 07:48:31"),
+            Some(1_601_020_111_000_000)
+        );
+        for us in [
+            0i64,
+            1_601_020_111_000_000,
+            951_782_400_000_000,
+            4_102_444_799_000_000,
+        ] {
             assert_eq!(parse_date_time_us(&format_date_time(us)), Some(us));
         }
         assert_eq!(parse_date_time_us("2020-13-01 00:00:00"), None);

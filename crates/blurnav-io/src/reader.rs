@@ -118,7 +118,9 @@ impl EventReader {
     /// are skipped without decoding.
     pub fn set_time_window(&mut self, t0_us: i64, t1_us: i64) -> Result<(), IoError> {
         self.window = Some((t0_us, t1_us));
-        self.decoder.restrict_time(t0_us, t1_us).map_err(|f| f.at(&self.path))
+        self.decoder
+            .restrict_time(t0_us, t1_us)
+            .map_err(|f| f.at(&self.path))
     }
 
     /// Builder form of [`set_time_window`](Self::set_time_window).
@@ -201,9 +203,16 @@ fn retain_window(out: &mut EventBuffer, from: usize, t0: i64, t1: i64) {
 }
 
 fn sniff(source: &mut Box<dyn Source>, name: &Path) -> Result<Format, IoError> {
-    let io = |source| IoError::Io { path: name.to_path_buf(), source };
+    let io = |source| IoError::Io {
+        path: name.to_path_buf(),
+        source,
+    };
     let mut head = Vec::with_capacity(8192);
-    source.by_ref().take(8192).read_to_end(&mut head).map_err(io)?;
+    source
+        .by_ref()
+        .take(8192)
+        .read_to_end(&mut head)
+        .map_err(io)?;
     source.rewind().map_err(io)?;
     let ext = name.extension().and_then(|e| e.to_str());
     Format::detect_bytes(&head, ext).ok_or_else(|| IoError::UnknownFormat {
@@ -234,7 +243,14 @@ impl Chunks {
     pub(crate) fn new(src: Box<dyn Source>, offset: u64, pending: &[u8]) -> Chunks {
         let mut buf = vec![0u8; CHUNK_BYTES.max(pending.len())];
         buf[..pending.len()].copy_from_slice(pending);
-        Chunks { src, buf, pos: 0, end: pending.len(), base: offset, eof: false }
+        Chunks {
+            src,
+            buf,
+            pos: 0,
+            end: pending.len(),
+            base: offset,
+            eof: false,
+        }
     }
 
     /// The unread bytes held.
@@ -300,12 +316,18 @@ pub(crate) fn read_percent_header(chunks: &mut Chunks) -> FResult<(Vec<(String, 
         }
         let Some(nl) = data.iter().position(|&b| b == b'\n') else {
             if data.len() >= 65_536 {
-                return Err(Fault::byte(chunks.offset(), "header line longer than 64 KiB"));
+                return Err(Fault::byte(
+                    chunks.offset(),
+                    "header line longer than 64 KiB",
+                ));
             }
             if chunks.refill()? {
                 continue;
             }
-            return Err(Fault::byte(chunks.offset(), "file ends inside a `%` header line"));
+            return Err(Fault::byte(
+                chunks.offset(),
+                "file ends inside a `%` header line",
+            ));
         };
         let line = String::from_utf8_lossy(&data[1..nl]);
         let line = line.trim();
@@ -320,4 +342,53 @@ pub(crate) fn read_percent_header(chunks: &mut Chunks) -> FResult<(Vec<(String, 
         }
     }
     Ok((fields, chunks.offset()))
+}
+
+/// Fast appends to an [`EventBuffer`]: the columns are grown in steps
+/// (zero-filled) and written by index, then cut to the events written.
+/// Pushing four `Vec`s per event costs a capacity check and a length store
+/// each; this keeps the decoders' inner loops to plain stores.
+pub(crate) struct Fill<'a> {
+    out: &'a mut EventBuffer,
+    len: usize,
+}
+
+impl<'a> Fill<'a> {
+    pub(crate) fn new(out: &'a mut EventBuffer) -> Self {
+        let len = out.len();
+        Fill { out, len }
+    }
+
+    /// Make room for `extra` more events.
+    #[inline]
+    pub(crate) fn ensure(&mut self, extra: usize) {
+        let need = self.len + extra;
+        if need > self.out.t_us.len() {
+            let new = need.max(self.out.t_us.len() * 2).max(4096);
+            self.out.t_us.resize(new, 0);
+            self.out.x.resize(new, 0);
+            self.out.y.resize(new, 0);
+            self.out.on.resize(new, false);
+        }
+    }
+
+    /// Write one event; [`ensure`](Self::ensure) must have made room.
+    #[inline]
+    pub(crate) fn put(&mut self, t_us: i64, x: u16, y: u16, on: bool) {
+        let i = self.len;
+        self.out.t_us[i] = t_us;
+        self.out.x[i] = x;
+        self.out.y[i] = y;
+        self.out.on[i] = on;
+        self.len = i + 1;
+    }
+}
+
+impl Drop for Fill<'_> {
+    fn drop(&mut self) {
+        self.out.t_us.truncate(self.len);
+        self.out.x.truncate(self.len);
+        self.out.y.truncate(self.len);
+        self.out.on.truncate(self.len);
+    }
 }

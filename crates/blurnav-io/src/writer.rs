@@ -47,11 +47,21 @@ impl EventWriter {
         name: &Path,
     ) -> Result<EventWriter, IoError> {
         let encoder = crate::encoder_for(format, sink, meta).map_err(|f| f.at(name))?;
-        Ok(EventWriter { path: name.to_path_buf(), format, encoder, failed: false })
+        Ok(EventWriter {
+            path: name.to_path_buf(),
+            format,
+            encoder,
+            failed: false,
+        })
     }
 
     pub(crate) fn from_encoder(encoder: Box<dyn Encoder>, format: Format, name: &Path) -> Self {
-        EventWriter { path: name.to_path_buf(), format, encoder, failed: false }
+        EventWriter {
+            path: name.to_path_buf(),
+            format,
+            encoder,
+            failed: false,
+        }
     }
 
     /// The format being written.
@@ -82,7 +92,45 @@ impl EventWriter {
 
 /// A buffered file sink of the right size for the encoders.
 pub(crate) fn file_sink(path: &Path) -> Result<Box<dyn Sink>, IoError> {
-    let file = std::fs::File::create(path)
-        .map_err(|source| IoError::Io { path: path.to_path_buf(), source })?;
+    let file = std::fs::File::create(path).map_err(|source| IoError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
     Ok(Box::new(std::io::BufWriter::with_capacity(1 << 18, file)))
+}
+
+/// An in-memory sink whose bytes can be taken back after the writer that
+/// owns a clone of it is done.
+#[derive(Clone, Default)]
+pub(crate) struct SharedCursor(std::sync::Arc<std::sync::Mutex<std::io::Cursor<Vec<u8>>>>);
+
+impl SharedCursor {
+    fn with<R>(&self, f: impl FnOnce(&mut std::io::Cursor<Vec<u8>>) -> R) -> R {
+        // A poisoned lock only means another clone panicked mid-write; the
+        // bytes are still there.
+        let mut g = self
+            .0
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        f(&mut g)
+    }
+
+    pub(crate) fn take(&self) -> Vec<u8> {
+        self.with(|c| std::mem::take(c.get_mut()))
+    }
+}
+
+impl Write for SharedCursor {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.with(|c| c.write(buf))
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+impl Seek for SharedCursor {
+    fn seek(&mut self, pos: std::io::SeekFrom) -> std::io::Result<u64> {
+        self.with(|c| c.seek(pos))
+    }
 }

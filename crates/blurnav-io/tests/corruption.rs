@@ -61,8 +61,13 @@ fn decode(bytes: &[u8], format: Option<Format>, name: &str) -> Result<usize, Str
 }
 
 fn check_error(msg: &str, name: &str, what: &str) {
-    assert!(msg.contains(name), "{what}: error does not name the file: {msg}");
-    let located = msg.contains(": byte ") || msg.contains(": line ") || msg.contains("cannot tell the format");
+    assert!(
+        msg.contains(name),
+        "{what}: error does not name the file: {msg}"
+    );
+    let located = msg.contains(": byte ")
+        || msg.contains(": line ")
+        || msg.contains("cannot tell the format");
     assert!(located, "{what}: error names no byte offset or line: {msg}");
 }
 
@@ -76,7 +81,11 @@ fn torture(bytes: &[u8], name: &str, format: Format, seed: u64) {
             check_error(&msg, name, what);
         }
         let peak = LARGEST.load(Ordering::Relaxed);
-        assert!(peak <= budget, "{what}: allocation of {peak} bytes for a {}-byte input", data.len());
+        assert!(
+            peak <= budget,
+            "{what}: allocation of {peak} bytes for a {}-byte input",
+            data.len()
+        );
     };
     // Truncation at 150 offsets over the whole file, denser at the start.
     let len = bytes.len();
@@ -115,7 +124,9 @@ fn torture(bytes: &[u8], name: &str, format: Format, seed: u64) {
 
 #[test]
 fn shared_files_survive_truncation_and_bit_flips() {
-    let Some(dir) = common::shared_data() else { return };
+    let Some(dir) = common::shared_data() else {
+        return;
+    };
     let files = [
         ("aedat4/dvxplorer_lite_tonic.aedat4", Format::Aedat4),
         ("aedat4/davis346_aestream.aedat4", Format::Aedat4),
@@ -138,7 +149,16 @@ fn written_files_survive_truncation_and_bit_flips() {
     let dir = tempfile::tempdir().expect("tempdir");
     let events = common::synthetic(5_000, 640, 480, 9);
     let meta = Metadata::new(Format::Npy).with_resolution(640, 480);
-    for (k, f) in [Format::Npy, Format::Csv, Format::Evt3, Format::Evt2, Format::Aedat4].into_iter().enumerate() {
+    for (k, f) in [
+        Format::Npy,
+        Format::Csv,
+        Format::Evt3,
+        Format::Evt2,
+        Format::Aedat4,
+    ]
+    .into_iter()
+    .enumerate()
+    {
         let path = dir.path().join(format!("c.{}", f.extension()));
         blurnav_io::write_all(&path, Some(f), &meta, &events).expect("write");
         let bytes = std::fs::read(&path).expect("read");

@@ -6,11 +6,19 @@ mod common;
 use blurnav_core::EventBuffer;
 use blurnav_io::{Aedat4Compression, Format, IoError, Metadata};
 
-const WRITABLE: [Format; 6] =
-    [Format::Aedat4, Format::Evt2, Format::Evt3, Format::Text, Format::Csv, Format::Npy];
+const WRITABLE: [Format; 6] = [
+    Format::Aedat4,
+    Format::Evt2,
+    Format::Evt3,
+    Format::Text,
+    Format::Csv,
+    Format::Npy,
+];
 
 fn meta() -> Metadata {
-    let mut m = Metadata::new(Format::Text).with_resolution(640, 480).with_camera("Test_Cam 01");
+    let mut m = Metadata::new(Format::Text)
+        .with_resolution(640, 480)
+        .with_camera("Test_Cam 01");
     m.start_time_us = Some(1_601_020_111_000_000);
     m
 }
@@ -42,7 +50,8 @@ fn every_writable_format_round_trips() {
                 b.push(events.get(i));
             }
             start += len;
-            w.write_batch(&b).unwrap_or_else(|e| panic!("{f} batch {k}: {e}"));
+            w.write_batch(&b)
+                .unwrap_or_else(|e| panic!("{f} batch {k}: {e}"));
         }
         assert_eq!(start, events.len());
         w.finish().expect("finish");
@@ -57,7 +66,9 @@ fn every_writable_format_round_trips() {
 fn every_aedat4_compression_round_trips() {
     let dir = tempfile::tempdir().expect("tempdir");
     let events = common::synthetic(9_000, 346, 260, 3);
-    let m = Metadata::new(Format::Aedat4).with_resolution(346, 260).with_camera("DAVIS346_x");
+    let m = Metadata::new(Format::Aedat4)
+        .with_resolution(346, 260)
+        .with_camera("DAVIS346_x");
     for c in [
         Aedat4Compression::None,
         Aedat4Compression::Lz4,
@@ -72,7 +83,11 @@ fn every_aedat4_compression_round_trips() {
         let (got, read) = blurnav_io::read_all(&path, None).expect("read");
         assert_eq!(read, events, "{}", c.name());
         assert_eq!(got.resolution(), Some((346, 260)));
-        assert_eq!(got.event_count, Some(events.len() as u64), "data table count");
+        assert_eq!(
+            got.event_count,
+            Some(events.len() as u64),
+            "data table count"
+        );
         assert_eq!(got.header_value("compression"), Some(c.name()));
     }
 }
@@ -87,7 +102,8 @@ fn any_writable_format_converts_to_any_other() {
         for b in WRITABLE {
             let mut reader = blurnav_io::open(&pa, Some(a)).expect("open a");
             let pb = dir.path().join(format!("b-{a}.{}", b.extension()));
-            let mut w = blurnav_io::create_writer(&pb, Some(b), reader.metadata()).expect("create b");
+            let mut w =
+                blurnav_io::create_writer(&pb, Some(b), reader.metadata()).expect("create b");
             let mut batch = EventBuffer::new();
             while reader.next_batch(&mut batch).expect("batch") {
                 w.write_batch(&batch).expect("write b");
@@ -108,7 +124,10 @@ fn time_window_selects_exactly_the_interval() {
     for f in [Format::Aedat4, Format::Evt3, Format::Npy] {
         let path = dir.path().join(format!("w.{}", f.extension()));
         blurnav_io::write_all(&path, Some(f), &meta(), &events).expect("write");
-        let mut r = blurnav_io::open(&path, None).expect("open").with_time_window(t0, t1).expect("window");
+        let mut r = blurnav_io::open(&path, None)
+            .expect("open")
+            .with_time_window(t0, t1)
+            .expect("window");
         let mut got = EventBuffer::new();
         r.read_to_end(&mut got).expect("read");
         assert_eq!(got.len(), i1 - i0, "{f}");
@@ -122,25 +141,53 @@ fn unrepresentable_events_are_errors_naming_the_event() {
     let mut events = common::synthetic(100, 640, 480, 1);
     events.t_us[50] = events.t_us[49] - 1; // out of order
     let path = dir.path().join("bad.raw");
-    let err = blurnav_io::write_all(&path, Some(Format::Evt3), &meta(), &events).expect_err("unsorted");
-    assert!(matches!(err, IoError::Unrepresentable { index: 50, .. }), "{err}");
+    let err =
+        blurnav_io::write_all(&path, Some(Format::Evt3), &meta(), &events).expect_err("unsorted");
+    assert!(
+        matches!(err, IoError::Unrepresentable { index: 50, .. }),
+        "{err}"
+    );
     assert!(err.to_string().contains("bad.raw"), "{err}");
     let mut wide = common::synthetic(10, 640, 480, 1);
     wide.x[3] = 40_000;
-    let err = blurnav_io::write_all(&dir.path().join("w.npy"), None, &meta(), &wide).expect_err("i16");
-    assert!(matches!(err, IoError::Unrepresentable { index: 3, .. }), "{err}");
-    let err = blurnav_io::write_all(&dir.path().join("w.raw"), Some(Format::Evt2), &meta(), &wide)
-        .expect_err("11 bits");
-    assert!(matches!(err, IoError::Unrepresentable { index: 3, .. }), "{err}");
-    let err = blurnav_io::create_writer(&dir.path().join("x.dat"), None, &meta()).expect_err("read-only");
-    assert!(matches!(err, IoError::Unsupported { format: Format::Dat, .. }), "{err}");
+    let err =
+        blurnav_io::write_all(&dir.path().join("w.npy"), None, &meta(), &wide).expect_err("i16");
+    assert!(
+        matches!(err, IoError::Unrepresentable { index: 3, .. }),
+        "{err}"
+    );
+    let err = blurnav_io::write_all(
+        &dir.path().join("w.raw"),
+        Some(Format::Evt2),
+        &meta(),
+        &wide,
+    )
+    .expect_err("11 bits");
+    assert!(
+        matches!(err, IoError::Unrepresentable { index: 3, .. }),
+        "{err}"
+    );
+    let err =
+        blurnav_io::create_writer(&dir.path().join("x.dat"), None, &meta()).expect_err("read-only");
+    assert!(
+        matches!(
+            err,
+            IoError::Unsupported {
+                format: Format::Dat,
+                ..
+            }
+        ),
+        "{err}"
+    );
 }
 
 /// For checking with vendor tools: `BLURNAV_IO_KEEP=/some/dir cargo test`
 /// leaves one file per writable format there.
 #[test]
 fn keep_files_for_external_readers() {
-    let Ok(dir) = std::env::var("BLURNAV_IO_KEEP") else { return };
+    let Ok(dir) = std::env::var("BLURNAV_IO_KEEP") else {
+        return;
+    };
     let dir = std::path::PathBuf::from(dir);
     std::fs::create_dir_all(&dir).expect("mkdir");
     let events = common::synthetic(10_000, 640, 480, 42);
@@ -149,8 +196,12 @@ fn keep_files_for_external_readers() {
         blurnav_io::write_all(&path, Some(f), &meta(), &events).expect("write");
     }
     for c in [Aedat4Compression::None, Aedat4Compression::Zstd] {
-        let mut w = blurnav_io::create_aedat4_writer(&dir.join(format!("keep-{}.aedat4", c.name())), &meta(), c)
-            .expect("create");
+        let mut w = blurnav_io::create_aedat4_writer(
+            &dir.join(format!("keep-{}.aedat4", c.name())),
+            &meta(),
+            c,
+        )
+        .expect("create");
         w.write_batch(&events).expect("write");
         w.finish().expect("finish");
     }

@@ -17,14 +17,28 @@ fn stats(b: &EventBuffer) -> serde_json::Map<String, Value> {
     m.insert("t_last_us".into(), b.t_us[n - 1].into());
     m.insert("t_min_us".into(), b.t_us.iter().min().copied().into());
     m.insert("t_max_us".into(), b.t_us.iter().max().copied().into());
-    m.insert("sum_x".into(), b.x.iter().map(|&v| u64::from(v)).sum::<u64>().into());
-    m.insert("sum_y".into(), b.y.iter().map(|&v| u64::from(v)).sum::<u64>().into());
-    m.insert("on_count".into(), b.on.iter().filter(|&&o| o).count().into());
+    m.insert(
+        "sum_x".into(),
+        b.x.iter().map(|&v| u64::from(v)).sum::<u64>().into(),
+    );
+    m.insert(
+        "sum_y".into(),
+        b.y.iter().map(|&v| u64::from(v)).sum::<u64>().into(),
+    );
+    m.insert(
+        "on_count".into(),
+        b.on.iter().filter(|&&o| o).count().into(),
+    );
     m.insert("x_max".into(), b.x.iter().max().copied().into());
     m.insert("y_max".into(), b.y.iter().max().copied().into());
     let ev = |i: usize| {
         let e = b.get(i);
-        Value::from(vec![Value::from(e.t_us), e.x.into(), e.y.into(), u8::from(e.on).into()])
+        Value::from(vec![
+            Value::from(e.t_us),
+            e.x.into(),
+            e.y.into(),
+            u8::from(e.on).into(),
+        ])
     };
     m.insert("first".into(), ev(0));
     m.insert("last".into(), ev(n - 1));
@@ -33,7 +47,9 @@ fn stats(b: &EventBuffer) -> serde_json::Map<String, Value> {
 
 #[test]
 fn shared_files_match_expected_figures() {
-    let Some(dir) = common::shared_data() else { return };
+    let Some(dir) = common::shared_data() else {
+        return;
+    };
     let text = std::fs::read_to_string(dir.join("expected.json")).expect("read expected.json");
     let expected: serde_json::Map<String, Value> = serde_json::from_str(&text).expect("parse");
     let mut checked = 0;

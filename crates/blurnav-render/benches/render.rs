@@ -15,7 +15,10 @@ use blurnav_scene::{ForestParams, Scene};
 
 fn setup(mode: DofMode) -> (Renderer, Scene, CameraPose, Frame) {
     let lens = ThinLens::default();
-    let config = RenderConfig { dof: mode, ..RenderConfig::default() };
+    let config = RenderConfig {
+        dof: mode,
+        ..RenderConfig::default()
+    };
     let renderer = Renderer::new(&lens, &config).expect("valid lens");
     let scene = Scene::generate(&ForestParams::default(), 1).expect("default scene");
     let pose = CameraPose::level(DVec3::new(1.5, 5.0, 1.2), 0.0);
@@ -23,30 +26,62 @@ fn setup(mode: DofMode) -> (Renderer, Scene, CameraPose, Frame) {
 }
 
 fn pool() -> rayon::ThreadPool {
-    rayon::ThreadPoolBuilder::new().num_threads(2).build().expect("thread pool")
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .expect("thread pool")
 }
 
-fn seconds_per_frame(mode: DofMode, pose_of: impl Fn(usize) -> CameraPose + Sync, frames: usize) -> f64 {
+/// CPU seconds (user + system) this process has used, from
+/// `/proc/self/stat` (Linux; `None` elsewhere). On a shared machine wall
+/// time measures the neighbours too; CPU time measures the work.
+fn process_cpu_s() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let rest = stat.rsplit_once(')')?.1;
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let utime: f64 = fields.get(11)?.parse().ok()?;
+    let stime: f64 = fields.get(12)?.parse().ok()?;
+    Some((utime + stime) / 100.0) // USER_HZ is 100 on Linux
+}
+
+/// (wall seconds per frame, CPU seconds per frame) on the 2-thread pool.
+fn seconds_per_frame(
+    mode: DofMode,
+    pose_of: impl Fn(usize) -> CameraPose + Sync,
+    frames: usize,
+) -> (f64, Option<f64>) {
     let (mut r, scene, _, mut frame) = setup(mode);
     pool().install(|| {
         r.render(&scene, &pose_of(0), &mut frame).expect("render");
+        let c0 = process_cpu_s();
         let t0 = Instant::now();
         for k in 0..frames {
             r.render(&scene, &pose_of(k), &mut frame).expect("render");
         }
-        t0.elapsed().as_secs_f64() / frames as f64
+        let wall = t0.elapsed().as_secs_f64() / frames as f64;
+        let cpu = c0
+            .zip(process_cpu_s())
+            .map(|(a, b)| (b - a) / frames as f64);
+        (wall, cpu)
     })
 }
 
+fn report(name: &str, (wall, cpu): (f64, Option<f64>), baseline: f64) {
+    let cpu_txt = cpu.map_or("n/a".to_string(), |c| {
+        format!(
+            "{:.1} ms CPU/frame -> {:.0} frames/s on 2 idle cores",
+            1e3 * c,
+            2.0 / c
+        )
+    });
+    println!(
+        "  {name:<22} {:7.1} frames/s wall ({:.2}x the pinhole time); {cpu_txt}",
+        1.0 / wall,
+        wall / baseline
+    );
+}
+
 fn main() {
-    if let Ok(m) = std::env::var("BLURNAV_PROFILE_TMP") {
-        let mode = if m == "fast" { DofMode::Fast } else { DofMode::Pinhole };
-        let (mut r, scene, pose, mut frame) = setup(mode);
-        let t0 = Instant::now();
-        for _ in 0..40 { r.render(&scene, &pose, &mut frame).expect("render"); }
-        println!("{m}: {:.2} ms/frame", t0.elapsed().as_secs_f64() * 1e3 / 40.0);
-        return;
-    }
     let moving = |k: usize| CameraPose::level(DVec3::new(1.5 + 0.01 * k as f64, 5.0, 1.2), 0.0);
     let tilted = |k: usize| CameraPose {
         pitch_rad: 0.05,
@@ -57,11 +92,18 @@ fn main() {
     let fast = seconds_per_frame(DofMode::Fast, moving, 60);
     let fast_tilted = seconds_per_frame(DofMode::Fast, tilted, 30);
     let exact = seconds_per_frame(DofMode::Exact, moving, 1);
-    println!("render 640x480 f/1.6, 2 threads:");
-    println!("  pinhole (baseline)   {:8.1} frames/s", 1.0 / pin);
-    println!("  fast, level camera   {:8.1} frames/s  ({:.2}x the pinhole time)", 1.0 / fast, fast / pin);
-    println!("  fast, tilted camera  {:8.1} frames/s  ({:.2}x)", 1.0 / fast_tilted, fast_tilted / pin);
-    println!("  exact, 64 spp        {:8.2} s/frame   ({:.0}x the fast time)", exact, exact / fast);
+    println!("render 640x480 f/1.6, default scene, 2 threads (target: fast >= 150 frames/s):");
+    report("pinhole (baseline)", pin, pin.0);
+    report("fast, level camera", fast, pin.0);
+    report("fast, tilted camera", fast_tilted, pin.0);
+    println!(
+        "  exact, 64 spp          {:7.2} s/frame wall ({:.0}x the fast time); {}",
+        exact.0,
+        exact.0 / fast.0,
+        exact
+            .1
+            .map_or("n/a".into(), |c| format!("{c:.2} CPU-s/frame"))
+    );
     divan::main();
 }
 

@@ -81,7 +81,10 @@ impl RenderConfig {
         if !(self.smooth_tile_tolerance_px.is_finite() && self.smooth_tile_tolerance_px >= 0.0) {
             return Err(ConfigError::new(
                 "smooth_tile_tolerance_px",
-                format!("must be a finite number ≥ 0, got {}", self.smooth_tile_tolerance_px),
+                format!(
+                    "must be a finite number ≥ 0, got {}",
+                    self.smooth_tile_tolerance_px
+                ),
             ));
         }
         check_finite("texture_lod_bias", self.texture_lod_bias)

@@ -55,7 +55,11 @@ impl RadiusMap {
             }
             for _ in 0..40 {
                 let mid = 0.5 * (lo + hi);
-                if kernel_variance(mid) < target { lo = mid } else { hi = mid }
+                if kernel_variance(mid) < target {
+                    lo = mid
+                } else {
+                    hi = mid
+                }
             }
             table.push((0.5 * (lo + hi)) as f32);
         }
@@ -77,12 +81,10 @@ impl RadiusMap {
 
 /// Horizontal variance of the prefix-sum disc kernel of radius `r`.
 fn kernel_variance(r: f64) -> f64 {
-    const G: f64 = 0.288_675_134_594_812_9;
     let rows = (r + 0.5).floor() as i64;
     let (mut m0, mut m2) = (0.0, 0.0);
     for dy in -rows..=rows {
-        let t = dy.unsigned_abs() as f64;
-        let hw = 0.5 * ((r * r - (t - G) * (t - G)).max(0.0).sqrt() + (r * r - (t + G) * (t + G)).max(0.0).sqrt());
+        let hw = chord(r, dy.unsigned_abs() as f64);
         let kmax = (hw + 0.5).ceil() as i64;
         for k in -kmax..=kmax {
             let kf = k as f64;
@@ -94,9 +96,63 @@ fn kernel_variance(r: f64) -> f64 {
     if m0 > 0.0 { m2 / m0 } else { 0.0 }
 }
 
+/// Gauss-averaged chord half-width of a disc of radius `r` over row band `t`.
+#[inline]
+fn chord(r: f64, t: f64) -> f64 {
+    const G: f64 = 0.288_675_134_594_812_9; // 1/(2√3)
+    let r2 = r * r;
+    0.5 * ((r2 - (t - G) * (t - G)).max(0.0).sqrt() + (r2 - (t + G) * (t + G)).max(0.0).sqrt())
+}
+
+/// Chord half-widths tabulated on a 1/32-px radius grid (linear in
+/// between, so still continuous in r): two square roots per row per pixel
+/// were the smooth path's main cost.
+#[derive(Debug, Default)]
+struct ChordTable {
+    /// Rows per radius entry (largest |dy| + 1).
+    stride: usize,
+    data: Vec<f32>,
+}
+
+impl ChordTable {
+    const STEP: f32 = 1.0 / 32.0;
+
+    fn ensure(&mut self, max_r: f32) {
+        let n = (max_r / Self::STEP).ceil() as usize + 2;
+        if self.stride > 0 && self.data.len() / self.stride >= n {
+            return;
+        }
+        let stride = ((n as f32 * Self::STEP) + 0.5).floor() as usize + 1;
+        self.data.clear();
+        for i in 0..n {
+            let r = (i as f32 * Self::STEP) as f64;
+            for t in 0..stride {
+                self.data.push(chord(r, t as f64) as f32);
+            }
+        }
+        self.stride = stride;
+    }
+
+    /// `(i, frac)` locating radius `r` in the table.
+    #[inline]
+    fn locate(&self, r: f32) -> (usize, f32) {
+        let x = r / Self::STEP;
+        let i = (x as usize).min(self.data.len() / self.stride.max(1) - 2);
+        (i, x - i as f32)
+    }
+
+    #[inline]
+    fn half_width(&self, (i, f): (usize, f32), t: usize) -> f32 {
+        let a = self.data[i * self.stride + t];
+        let b = self.data[(i + 1) * self.stride + t];
+        a + f * (b - a)
+    }
+}
+
 /// Scratch reused from frame to frame.
 #[derive(Debug, Default)]
 pub(crate) struct DofScratch {
+    chords: ChordTable,
     prefix: Vec<f64>,
     inv_area: Vec<f32>,
     tile_rmax: Vec<f32>,
@@ -190,17 +246,21 @@ pub(crate) fn gather(
             s.tile_plan.push((rmax, rmax - rmin <= tolerance_px));
         }
     }
-    let (prefix, inv_area, plan) = (&s.prefix, &s.inv_area, &s.tile_plan);
-    out.data.par_chunks_mut(w).enumerate().for_each(|(y, out_row)| {
-        for (x, o) in out_row.iter_mut().enumerate() {
-            let (reach, smooth) = plan[(y / TILE) * tx + x / TILE];
-            *o = if smooth {
-                disc_prefix(sharp, prefix, radius.data[y * w + x], x, y)
-            } else {
-                disc_occlusion(sharp, depth, radius, inv_area, reach, x, y)
-            };
-        }
-    });
+    s.chords.ensure(global_max + 1.0);
+    let (prefix, inv_area, plan, chords) = (&s.prefix, &s.inv_area, &s.tile_plan, &s.chords);
+    out.data
+        .par_chunks_mut(w)
+        .enumerate()
+        .for_each(|(y, out_row)| {
+            for (x, o) in out_row.iter_mut().enumerate() {
+                let (reach, smooth) = plan[(y / TILE) * tx + x / TILE];
+                *o = if smooth {
+                    disc_prefix(sharp, prefix, chords, radius.data[y * w + x], x, y)
+                } else {
+                    disc_occlusion(sharp, depth, radius, inv_area, reach, x, y)
+                };
+            }
+        });
 }
 
 /// Constant-radius disc. Row `dy` gets the chord the disc has on average
@@ -208,12 +268,17 @@ pub(crate) fn gather(
 /// each row carries the disc's area in it; the chord is integrated exactly
 /// (fractional end pixels) from the prefix sums.
 #[inline]
-fn disc_prefix(sharp: &Image<f32>, prefix: &[f64], r: f32, x: usize, y: usize) -> f32 {
-    const G: f64 = 0.288_675_134_594_812_9; // 1/(2√3)
+fn disc_prefix(
+    sharp: &Image<f32>,
+    prefix: &[f64],
+    chords: &ChordTable,
+    r: f32,
+    x: usize,
+    y: usize,
+) -> f32 {
     let (w, h) = (sharp.width, sharp.height);
-    let r = r as f64;
-    let r2 = r * r;
-    let rows = (r + 0.5).floor() as isize;
+    let rows = (r + 0.5) as isize; // r > 0: truncation is floor
+    let at = chords.locate(r);
     let (mut sum, mut weight) = (0.0f64, 0.0f64);
     let cx = x as f64 + 0.5;
     for dy in -rows..=rows {
@@ -222,8 +287,7 @@ fn disc_prefix(sharp: &Image<f32>, prefix: &[f64], r: f32, x: usize, y: usize) -
             continue;
         }
         let yy = yy as usize;
-        let t = dy.unsigned_abs() as f64;
-        let hw = 0.5 * ((r2 - (t - G) * (t - G)).max(0.0).sqrt() + (r2 - (t + G) * (t + G)).max(0.0).sqrt());
+        let hw = chords.half_width(at, dy.unsigned_abs()) as f64;
         let a = (cx - hw).max(0.0);
         let b = (cx + hw).min(w as f64);
         if b <= a {
@@ -242,7 +306,11 @@ fn disc_prefix(sharp: &Image<f32>, prefix: &[f64], r: f32, x: usize, y: usize) -
         sum += f(b) - f(a);
         weight += b - a;
     }
-    if weight > 0.0 { (sum / weight) as f32 } else { sharp.data[y * w + x] }
+    if weight > 0.0 {
+        (sum / weight) as f32
+    } else {
+        sharp.data[y * w + x]
+    }
 }
 
 /// Occlusion-aware scatter-as-gather over the window of radius `reach`.
@@ -264,9 +332,21 @@ fn disc_occlusion(
     let x0 = (x as isize - rw).max(0) as usize;
     let x1 = (x as isize + rw).min(w as isize - 1) as usize;
     let zfar = zp / FRONT_RATIO;
-    // Accumulators: front (weight, colour), same layer, behind.
+    // Structure-of-arrays lanes of eight so the compiler vectorises the
+    // taps (one scalar accumulator would serialise them); the order of
+    // additions is fixed, so results stay bit-reproducible.
     let mut acc = [0.0f32; 7];
-    let mut lanes = [[0.0f32; LANES]; 7];
+    let mut l_wf = [0.0f32; LANES];
+    let mut l_cf = [0.0f32; LANES];
+    let mut l_ws = [0.0f32; LANES];
+    let mut l_cs = [0.0f32; LANES];
+    let mut l_wb = [0.0f32; LANES];
+    let mut l_cb = [0.0f32; LANES];
+    let mut l_in = [0.0f32; LANES];
+    let mut offs = [0.0f32; LANES];
+    for (l, o) in offs.iter_mut().enumerate() {
+        *o = l as f32;
+    }
     for dy in -rw..=rw {
         let yy = y as isize + dy;
         if yy < 0 || yy >= h as isize {
@@ -278,30 +358,58 @@ fn disc_occlusion(
         let zs = &depth.data[base + x0..=base + x1];
         let rs = &radius.data[base + x0..=base + x1];
         let ia = &inv_area[base + x0..=base + x1];
-        // Eight independent lanes so the compiler can vectorise the sums
-        // (a single float accumulator would serialise them); the order of
-        // additions is fixed, so results stay bit-reproducible.
         let dx0 = x0 as f32 - x as f32;
-        let n = cs.len();
-        let full = n / LANES * LANES;
-        for k in (0..full).step_by(LANES) {
+        let mut chunks = cs
+            .chunks_exact(LANES)
+            .zip(zs.chunks_exact(LANES))
+            .zip(rs.chunks_exact(LANES).zip(ia.chunks_exact(LANES)));
+        let mut k = 0usize;
+        for ((c8, z8), (r8, a8)) in chunks.by_ref() {
+            let base_dx = dx0 + k as f32;
             for l in 0..LANES {
-                let dx = dx0 + (k + l) as f32;
-                let t = tap((dx * dx + dy2).sqrt(), cs[k + l], zs[k + l], rs[k + l], ia[k + l], rp, zlim, zfar);
-                for (lane, v) in lanes.iter_mut().zip(t) {
-                    lane[l] += v;
-                }
+                let dx = base_dx + offs[l];
+                let d = (dx * dx + dy2).sqrt();
+                let (c, z, r, a) = (c8[l], z8[l], r8[l], a8[l]);
+                let front = if z < zlim { 1.0f32 } else { 0.0 };
+                let behind = if z > zfar { 1.0f32 } else { 0.0 };
+                let same = 1.0 - front - behind;
+                let own = (r - d + 0.5).max(0.0).min(1.0) * a;
+                let within_p = (rp - d + 0.5).max(0.0).min(1.0);
+                let wf = own * front;
+                let ws = own * same;
+                let wb = within_p * behind;
+                l_wf[l] += wf;
+                l_cf[l] += wf * c;
+                l_ws[l] += ws;
+                l_cs[l] += ws * c;
+                l_wb[l] += wb;
+                l_cb[l] += wb * c;
+                l_in[l] += within_p;
             }
+            k += LANES;
         }
-        for k in full..n {
-            let dx = dx0 + k as f32;
-            let t = tap((dx * dx + dy2).sqrt(), cs[k], zs[k], rs[k], ia[k], rp, zlim, zfar);
+        let rest = cs.len() - k;
+        for j in 0..rest {
+            let dx = dx0 + (k + j) as f32;
+            let t = tap(
+                (dx * dx + dy2).sqrt(),
+                cs[k + j],
+                zs[k + j],
+                rs[k + j],
+                ia[k + j],
+                rp,
+                zlim,
+                zfar,
+            );
             for (a, v) in acc.iter_mut().zip(t) {
                 *a += v;
             }
         }
     }
-    for (a, lane) in acc.iter_mut().zip(&lanes) {
+    for (a, lane) in acc
+        .iter_mut()
+        .zip([&l_wf, &l_cf, &l_ws, &l_cs, &l_wb, &l_cb, &l_in])
+    {
         *a += lane.iter().sum::<f32>();
     }
     let [wf, cf, ws, cs, wb, cb, inside] = acc;
@@ -313,7 +421,11 @@ fn disc_occlusion(
     // The part of p's view its own layer does not fill sees what lies
     // behind it (the background past a blurred silhouette).
     let alpha_s = (ws / clip).min(1.0);
-    let layer = if wb > 0.0 { alpha_s * same + (1.0 - alpha_s) * (cb / wb) } else { same };
+    let layer = if wb > 0.0 {
+        alpha_s * same + (1.0 - alpha_s) * (cb / wb)
+    } else {
+        same
+    };
     if wf > 0.0 {
         let alpha_f = (wf / clip).min(1.0);
         alpha_f * (cf / wf) + (1.0 - alpha_f) * layer

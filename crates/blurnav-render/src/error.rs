@@ -21,7 +21,9 @@ pub enum RenderError {
         clearance_m: f64,
     },
     /// The pose has a non-finite component.
-    #[error("camera pose must be finite, got position {position_m:?}, yaw {yaw_rad}, pitch {pitch_rad}, roll {roll_rad}")]
+    #[error(
+        "camera pose must be finite, got position {position_m:?}, yaw {yaw_rad}, pitch {pitch_rad}, roll {roll_rad}"
+    )]
     NonFinitePose {
         /// Position, metres.
         position_m: DVec3,

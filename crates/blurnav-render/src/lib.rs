@@ -113,7 +113,9 @@ impl View {
     /// World direction (forward component 1) through image point `(u, v)`.
     #[inline]
     fn dir(&self, u: f64, v: f64) -> DVec3 {
-        self.forward + self.right * ((u - self.cx) / self.fp) + self.down * ((v - self.cy) / self.fp)
+        self.forward
+            + self.right * ((u - self.cx) / self.fp)
+            + self.down * ((v - self.cy) / self.fp)
     }
 }
 
@@ -155,12 +157,18 @@ impl Renderer {
 
     /// Change the aperture without rebuilding anything.
     pub fn set_f_number(&mut self, f_number: f64) -> Result<(), RenderError> {
-        self.set_lens(&ThinLens { f_number, ..self.lens.clone() })
+        self.set_lens(&ThinLens {
+            f_number,
+            ..self.lens.clone()
+        })
     }
 
     /// Change the focus distance without rebuilding anything.
     pub fn set_focus_distance_m(&mut self, focus_distance_m: f64) -> Result<(), RenderError> {
-        self.set_lens(&ThinLens { focus_distance_m, ..self.lens.clone() })
+        self.set_lens(&ThinLens {
+            focus_distance_m,
+            ..self.lens.clone()
+        })
     }
 
     /// Change the depth-of-field mode.
@@ -273,20 +281,27 @@ impl Renderer {
         let ddu = view.right * (inv_n / view.fp);
         let ddv = view.down * (inv_n / view.fp);
         // Sub-pixel offsets, plus the centre (for depth) when n is even.
-        let offs: Vec<f64> = (0..n).map(|i| (i as f64 + 0.5) * inv_n).collect();
-        let centre_extra = n % 2 == 0;
+        let mut offs_buf = [0.5f64; 8]; // antialias_grid ≤ 8 (validated)
+        for (i, o) in offs_buf.iter_mut().enumerate().take(n) {
+            *o = (i as f64 + 0.5) * inv_n;
+        }
+        let offs = &offs_buf[..n];
+        let centre_extra = n.is_multiple_of(2);
         if level {
             // One 2-D cast per (sub-)column: trunks and walls are vertical.
             let cols = n + usize::from(centre_extra);
             self.columns.clear();
             self.columns.resize(w * cols, (0.0, Surface::Floor));
-            self.columns.par_chunks_mut(cols).enumerate().for_each(|(x, c)| {
-                for (k, slot) in c.iter_mut().enumerate() {
-                    let off = offs.get(k).copied().unwrap_or(0.5);
-                    let d = view.dir(x as f64 + off, view.cy);
-                    *slot = geom.cast_vertical(view.o, d);
-                }
-            });
+            self.columns
+                .par_chunks_mut(cols)
+                .enumerate()
+                .for_each(|(x, c)| {
+                    for (k, slot) in c.iter_mut().enumerate() {
+                        let off = offs.get(k).copied().unwrap_or(0.5);
+                        let d = view.dir(x as f64 + off, view.cy);
+                        *slot = geom.cast_vertical(view.o, d);
+                    }
+                });
         }
         let columns = &self.columns;
         let cols = n + usize::from(centre_extra);
@@ -358,13 +373,15 @@ impl Renderer {
                             *v = i as u16;
                         }
                         for i in (1..spp).rev() {
-                            let j = (hash3(seed, pix, (k * 4096 + i) as u64) % (i as u64 + 1)) as usize;
+                            let j =
+                                (hash3(seed, pix, (k * 4096 + i) as u64) % (i as u64 + 1)) as usize;
                             p.swap(i, j);
                         }
                     }
                     let mut acc = 0.0f64;
                     for s in 0..spp {
-                        let jit = |k: u64| unit(hash3(seed ^ 0xA5A5_5A5A, pix, (s as u64) << 3 | k));
+                        let jit =
+                            |k: u64| unit(hash3(seed ^ 0xA5A5_5A5A, pix, (s as u64) << 3 | k));
                         let u = x as f64 + (s as f64 + jit(0)) / spp as f64;
                         let v = y as f64 + (perm[s] as f64 + jit(1)) / spp as f64;
                         let a = (perm[spp + s] as f64 + jit(2)) / spp as f64;
@@ -407,7 +424,11 @@ fn concentric_disc(a: f64, b: f64) -> (f64, f64) {
 /// touching) an obstacle or outside the room.
 fn check_pose(scene: &Scene, pose: &CameraPose) -> Result<(), RenderError> {
     let p = pose.position_m;
-    if !(p.is_finite() && pose.yaw_rad.is_finite() && pose.pitch_rad.is_finite() && pose.roll_rad.is_finite()) {
+    if !(p.is_finite()
+        && pose.yaw_rad.is_finite()
+        && pose.pitch_rad.is_finite()
+        && pose.roll_rad.is_finite())
+    {
         return Err(RenderError::NonFinitePose {
             position_m: p,
             yaw_rad: pose.yaw_rad,

@@ -32,7 +32,10 @@ pub(crate) struct MipTexture {
 
 impl MipTexture {
     fn from_base(base: Image<f32>, tile_m: [f64; 2]) -> Self {
-        let texels_per_m = [base.width as f64 / tile_m[0], base.height as f64 / tile_m[1]];
+        let texels_per_m = [
+            base.width as f64 / tile_m[0],
+            base.height as f64 / tile_m[1],
+        ];
         let mut levels = vec![base];
         while let Some(last) = levels.last() {
             if last.width == 1 && last.height == 1 {
@@ -64,7 +67,13 @@ impl MipTexture {
         Self::from_base(Image::new(1, 1, albedo as f32), [1.0, 1.0])
     }
 
-    fn procedural(albedo: f64, pattern: Pattern, tile_m: [f64; 2], contrast: f64, seed: u64) -> Self {
+    fn procedural(
+        albedo: f64,
+        pattern: Pattern,
+        tile_m: [f64; 2],
+        contrast: f64,
+        seed: u64,
+    ) -> Self {
         let n = PROCEDURAL_SIZE;
         // (frequency range in cycles per tile along, up) and component count.
         let (along, up, count): ((f64, f64), (f64, f64), u64) = match pattern {
@@ -76,7 +85,8 @@ impl MipTexture {
         for i in 0..count {
             let r = |k: u64| unit(hash3(seed, i, k));
             // Log-uniform frequency magnitudes give a 1/f-like look.
-            let ka = (along.0.max(0.5_f64).ln() + r(0) * (along.1 / along.0.max(0.5_f64)).ln()).exp();
+            let ka =
+                (along.0.max(0.5_f64).ln() + r(0) * (along.1 / along.0.max(0.5_f64)).ln()).exp();
             let ku = if up.1 <= 0.0 {
                 0.0
             } else {
@@ -90,8 +100,12 @@ impl MipTexture {
         let mut raw = vec![0.0f64; n * n];
         for &(fa, fu, amp, phase) in &comps {
             // Separable evaluation: cos(a + b) = cos a cos b − sin a sin b.
-            let cx: Vec<(f64, f64)> = (0..n).map(|x| (TAU * fa * x as f64 / n as f64 + phase).sin_cos()).collect();
-            let cy: Vec<(f64, f64)> = (0..n).map(|y| (TAU * fu * y as f64 / n as f64).sin_cos()).collect();
+            let cx: Vec<(f64, f64)> = (0..n)
+                .map(|x| (TAU * fa * x as f64 / n as f64 + phase).sin_cos())
+                .collect();
+            let cy: Vec<(f64, f64)> = (0..n)
+                .map(|y| (TAU * fu * y as f64 / n as f64).sin_cos())
+                .collect();
             for (y, &(sy, cyy)) in cy.iter().enumerate() {
                 let row = &mut raw[y * n..(y + 1) * n];
                 for (v, &(sx, cxx)) in row.iter_mut().zip(&cx) {
@@ -101,12 +115,20 @@ impl MipTexture {
         }
         let mean = raw.iter().sum::<f64>() / raw.len() as f64;
         let var = raw.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / raw.len() as f64;
-        let scale = if var > 0.0 { contrast / (3.0 * var.sqrt()) } else { 0.0 };
+        let scale = if var > 0.0 {
+            contrast / (3.0 * var.sqrt())
+        } else {
+            0.0
+        };
         let data = raw
             .iter()
             .map(|v| (albedo * (1.0 + scale * (v - mean)).max(0.02)) as f32)
             .collect();
-        let base = Image { width: n, height: n, data };
+        let base = Image {
+            width: n,
+            height: n,
+            data,
+        };
         Self::from_base(base, tile_m)
     }
 
@@ -122,10 +144,12 @@ impl MipTexture {
         let mut decoder = png::Decoder::new(BufReader::new(file));
         decoder.set_transformations(png::Transformations::normalize_to_color8());
         let mut reader = decoder.read_info().map_err(decode_err)?;
-        let size = reader.output_buffer_size().ok_or_else(|| RenderError::TextureDecode {
-            path: path.to_path_buf(),
-            message: "image too large".into(),
-        })?;
+        let size = reader
+            .output_buffer_size()
+            .ok_or_else(|| RenderError::TextureDecode {
+                path: path.to_path_buf(),
+                message: "image too large".into(),
+            })?;
         let mut buf = vec![0u8; size];
         let info = reader.next_frame(&mut buf).map_err(decode_err)?;
         let (w, h) = (info.width as usize, info.height as usize);
@@ -149,7 +173,11 @@ impl MipTexture {
         }
         let srgb = |b: u8| {
             let c = b as f64 / 255.0;
-            if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
+            if c <= 0.04045 {
+                c / 12.92
+            } else {
+                ((c + 0.055) / 1.055).powf(2.4)
+            }
         };
         let mut lin = Vec::with_capacity(w * h);
         for y in 0..h {
@@ -165,7 +193,14 @@ impl MipTexture {
         let mean = lin.iter().sum::<f64>() / lin.len() as f64;
         let k = if mean > 0.0 { albedo / mean } else { 0.0 };
         let data = lin.iter().map(|v| ((v * k).min(1.0)) as f32).collect();
-        Ok(Self::from_base(Image { width: w, height: h, data }, tile_m))
+        Ok(Self::from_base(
+            Image {
+                width: w,
+                height: h,
+                data,
+            },
+            tile_m,
+        ))
     }
 
     /// Trilinear lookup at surface coordinates `(u_m, v_m)` (metres), mip
@@ -247,10 +282,11 @@ pub(crate) struct TextureCache {
 
 impl TextureCache {
     pub fn prepare(&mut self, scene: &Scene) -> Result<(), RenderError> {
-        if let Some((mats, dir)) = &self.key {
-            if *mats == scene.materials && *dir == scene.base_dir {
-                return Ok(());
-            }
+        if let Some((mats, dir)) = &self.key
+            && *mats == scene.materials
+            && *dir == scene.base_dir
+        {
+            return Ok(());
         }
         let mut textures = Vec::with_capacity(scene.materials.len());
         for m in &scene.materials {

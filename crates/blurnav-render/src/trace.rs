@@ -138,20 +138,21 @@ impl SceneGeom {
         } else if d.z < 0.0 {
             // The floor lies below z = amplitude, so it cannot be hit before that plane.
             let t_top = (o.z - self.floor_amp) / -d.z;
-            if t_top < t_v {
-                if let Some(tf) = self.floor_hit(o, d, t_v) {
-                    return (tf, Surface::Floor);
-                }
+            if t_top < t_v
+                && let Some(tf) = self.floor_hit(o, d, t_v)
+            {
+                return (tf, Surface::Floor);
             }
         }
         (t_v, s_v)
     }
 
-    /// Intersection with the height field: two Newton steps on
+    /// Intersection with the height field: one Newton step on
     /// `g(t) = o.z + t·d.z − h(o + t·d)` from the `z = 0` plane hit, kept
     /// inside the slab between `z = ±a` where the root lies. With the
-    /// gentle bumps `validate` allows (slope ≤ 0.5, default 0.09) the first
-    /// step leaves an error ~a·slope² and the second squares it again (µm).
+    /// gentle bumps `validate` allows (slope ≤ 0.5; default a = 3 cm,
+    /// slope 0.09) the step leaves an error ~a·slope² (0.3 mm by default),
+    /// far below a pixel's footprint; both modes share it.
     fn floor_hit(&self, o: DVec3, d: DVec3, t_max: f64) -> Option<f64> {
         let floor = self.floor.as_ref()?;
         let a = self.floor_amp;
@@ -162,7 +163,7 @@ impl SceneGeom {
         let lo = ((o.z - a) / -d.z).max(0.0);
         let hi = (o.z + a) / -d.z;
         let mut t = t0.clamp(lo, hi);
-        for _ in 0..2 {
+        {
             let (h, gx, gy) = floor.height_and_gradient(o.x + t * d.x, o.y + t * d.y);
             let g = o.z + t * d.z - h;
             let dg = d.z - gx * d.x - gy * d.y;
@@ -196,7 +197,13 @@ impl SceneGeom {
                     2 => (DVec3::Y, [p.x, p.z], DVec3::X),
                     _ => (DVec3::NEG_Y, [p.x, p.z], DVec3::X),
                 };
-                SurfaceFrame { n, uv, tu, tv: DVec3::Z, material: self.wall_material }
+                SurfaceFrame {
+                    n,
+                    uv,
+                    tu,
+                    tv: DVec3::Z,
+                    material: self.wall_material,
+                }
             }
             Surface::Floor => {
                 let n = match &self.floor {

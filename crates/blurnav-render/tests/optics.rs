@@ -1,6 +1,7 @@
 //! Acceptance tests of the renderer's optics (issue 3): blur size against
 //! the thin-lens formula, fast vs exact, N = 22 vs pinhole, occlusion at
 //! depth edges.
+#![allow(clippy::unwrap_used)] // tests: a panic is the failure report
 
 mod common;
 
@@ -22,11 +23,19 @@ fn lsf_variance(profile: &[f64]) -> f64 {
     // in a window around the edge at the image centre.
     let c = profile.len() / 2;
     let win = &profile[c - 16..c + 16];
-    let sign = if win[win.len() - 1] > win[0] { 1.0 } else { -1.0 };
+    let sign = if win[win.len() - 1] > win[0] {
+        1.0
+    } else {
+        -1.0
+    };
     let d: Vec<f64> = win.windows(2).map(|w| sign * (w[1] - w[0])).collect();
     let m0: f64 = d.iter().sum();
     let m1: f64 = d.iter().enumerate().map(|(i, v)| i as f64 * v).sum::<f64>() / m0;
-    d.iter().enumerate().map(|(i, v)| (i as f64 - m1).powi(2) * v).sum::<f64>() / m0
+    d.iter()
+        .enumerate()
+        .map(|(i, v)| (i as f64 - m1).powi(2) * v)
+        .sum::<f64>()
+        / m0
 }
 
 fn phase_averaged_variance(
@@ -73,7 +82,11 @@ fn forest_poses() -> [CameraPose; 3] {
     [
         CameraPose::level(DVec3::new(1.5, 5.0, 1.2), 0.0),
         CameraPose::level(DVec3::new(6.0, 3.0, 1.0), 0.4),
-        CameraPose { pitch_rad: -0.15, roll_rad: 0.05, ..CameraPose::level(DVec3::new(9.0, 7.0, 1.5), -0.3) },
+        CameraPose {
+            pitch_rad: -0.15,
+            roll_rad: 0.05,
+            ..CameraPose::level(DVec3::new(9.0, 7.0, 1.5), -0.3)
+        },
     ]
 }
 
@@ -87,14 +100,28 @@ fn fast_matches_exact_on_the_default_scene() {
             let fast = render(&lens, &config(DofMode::Fast, 36), &scene, &pose);
             let (e, f) = (&exact.luminance.data, &fast.luminance.data);
             let mean = e.iter().map(|v| *v as f64).sum::<f64>() / e.len() as f64;
-            let mad = e.iter().zip(f).map(|(a, b)| (a - b).abs() as f64).sum::<f64>() / e.len() as f64;
-            assert!(mad <= 0.02 * mean, "N={n} {pose:?}: mean |fast − exact| = {mad:.5}, mean {mean:.4}");
+            let mad = e
+                .iter()
+                .zip(f)
+                .map(|(a, b)| (a - b).abs() as f64)
+                .sum::<f64>()
+                / e.len() as f64;
+            assert!(
+                mad <= 0.02 * mean,
+                "N={n} {pose:?}: mean |fast − exact| = {mad:.5}, mean {mean:.4}"
+            );
             let r = pearson(
                 &local_variance(&exact.luminance, 32, 8),
                 &local_variance(&fast.luminance, 32, 8),
             );
-            assert!(r >= 0.95, "N={n} {pose:?}: local-variance correlation {r:.3}");
-            assert_eq!(exact.depth_m, fast.depth_m, "depth is the pinhole centre ray in every mode");
+            assert!(
+                r >= 0.95,
+                "N={n} {pose:?}: local-variance correlation {r:.3}"
+            );
+            assert_eq!(
+                exact.depth_m, fast.depth_m,
+                "depth is the pinhole centre ray in every mode"
+            );
         }
     }
 }
@@ -110,21 +137,37 @@ fn fast_at_f22_equals_pinhole_up_to_its_subpixel_blur() {
         assert_eq!(fast.depth_m, pin.depth_m);
         let (a, b) = (&fast.luminance.data, &pin.luminance.data);
         let mean = b.iter().map(|v| *v as f64).sum::<f64>() / b.len() as f64;
-        let mad = a.iter().zip(b).map(|(x, y)| (x - y).abs() as f64).sum::<f64>() / a.len() as f64;
-        assert!(mad < 0.01 * mean, "{pose:?}: mean |fast − pinhole| {mad:.5} (mean {mean:.4})");
-        let r = pearson(&local_variance(&fast.luminance, 32, 8), &local_variance(&pin.luminance, 32, 8));
+        let mad = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs() as f64)
+            .sum::<f64>()
+            / a.len() as f64;
+        assert!(
+            mad < 0.01 * mean,
+            "{pose:?}: mean |fast − pinhole| {mad:.5} (mean {mean:.4})"
+        );
+        let r = pearson(
+            &local_variance(&fast.luminance, 32, 8),
+            &local_variance(&pin.luminance, 32, 8),
+        );
         assert!(r > 0.99, "{r}");
     }
 }
 
 /// Luminance profile across the left silhouette of a trunk straight ahead.
 fn trunk_edge(trunk_dist_m: f64, wall_dist_m: f64, mode: DofMode) -> Vec<f64> {
-    let params = ForestParams { floor_bump_amplitude_m: 0.0, ..ForestParams::default() };
+    let params = ForestParams {
+        floor_bump_amplitude_m: 0.0,
+        ..ForestParams::default()
+    };
     let mut scene = Scene::empty_room(&params, 0);
     scene.room.max_xy_m[0] = 1.0 + wall_dist_m;
     // Trunk surface at `trunk_dist_m`, its left edge at the image centre.
     let r = 0.15;
-    scene.trunks.push(Trunk::new([1.0 + trunk_dist_m, 5.0 - r], r));
+    scene
+        .trunks
+        .push(Trunk::new([1.0 + trunk_dist_m, 5.0 - r], r));
     let pose = CameraPose::level(DVec3::new(1.0, 5.0, 2.0), 0.0);
     let f = render(&cropped_lens(96, 32, 1.6), &config(mode, 64), &scene, &pose);
     column_profile(&f.luminance)
@@ -139,7 +182,11 @@ fn occlusion_edges_follow_the_exact_reference() {
         let exact = trunk_edge(trunk, wall, DofMode::Exact);
         let lo = exact.iter().cloned().fold(f64::MAX, f64::min);
         let hi = exact.iter().cloned().fold(f64::MIN, f64::max);
-        let worst = fast.iter().zip(&exact).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let worst = fast
+            .iter()
+            .zip(&exact)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
         assert!(
             worst <= 0.12 * (hi - lo),
             "trunk {trunk} m, wall {wall} m: worst profile gap {worst:.4} of contrast {:.4}\nfast  {fast:.3?}\nexact {exact:.3?}",

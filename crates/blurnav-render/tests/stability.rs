@@ -1,4 +1,5 @@
 //! Temporal stability, determinism and bad input (issue 3).
+#![allow(clippy::unwrap_used)] // tests: a panic is the failure report
 
 mod common;
 
@@ -45,18 +46,30 @@ fn no_shimmer_fast_mode_varies_like_a_supersampled_exact_render() {
     let fast = temporal_variation(DofMode::Fast, 1);
     let exact = temporal_variation(DofMode::Exact, 64);
     let ratio = fast / exact;
-    assert!((0.8..=1.2).contains(&ratio), "temporal variation fast {fast:.2} vs exact {exact:.2} (ratio {ratio:.3})");
+    assert!(
+        (0.8..=1.2).contains(&ratio),
+        "temporal variation fast {fast:.2} vs exact {exact:.2} (ratio {ratio:.3})"
+    );
 }
 
 #[test]
 fn static_camera_gives_bit_identical_frames_and_threads_do_not_matter() {
     let scene = default_scene();
     let lens = cropped_lens(96, 72, 1.6);
-    let pose = CameraPose { pitch_rad: 0.03, ..CameraPose::level(DVec3::new(2.0, 4.0, 1.1), 0.2) };
+    let pose = CameraPose {
+        pitch_rad: 0.03,
+        ..CameraPose::level(DVec3::new(2.0, 4.0, 1.1), 0.2)
+    };
     for mode in [DofMode::Fast, DofMode::Exact] {
-        let cfg = RenderConfig { seed: 9, ..config(mode, 16) };
+        let cfg = RenderConfig {
+            seed: 9,
+            ..config(mode, 16)
+        };
         let run = |threads: usize| {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
             pool.install(|| {
                 let mut r = Renderer::new(&lens, &cfg).unwrap();
                 let (mut a, mut b) = (Frame::new(1, 1), Frame::new(1, 1));
@@ -68,7 +81,13 @@ fn static_camera_gives_bit_identical_frames_and_threads_do_not_matter() {
         };
         let one = run(1);
         let two = run(2);
-        assert!(one.luminance.data.iter().zip(&two.luminance.data).all(|(a, b)| a.to_bits() == b.to_bits()));
+        assert!(
+            one.luminance
+                .data
+                .iter()
+                .zip(&two.luminance.data)
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+        );
         assert_eq!(one.depth_m, two.depth_m);
     }
 }
@@ -80,14 +99,27 @@ fn every_pixel_sees_something_finite() {
         params.ceiling_height_m = ceiling;
         let scene = Scene::generate(&params, 5).unwrap();
         let lens = cropped_lens(64, 48, 1.6);
-        let lens = ThinLens { sensor_width_m: 0.036, ..lens }; // wide view
+        let lens = ThinLens {
+            sensor_width_m: 0.036,
+            ..lens
+        }; // wide view
         for pose in [
             CameraPose::level(DVec3::new(0.5, 0.5, 0.3), 0.7),
-            CameraPose { pitch_rad: 1.2, ..CameraPose::level(DVec3::new(12.0, 5.0, 3.0), 2.0) },
-            CameraPose { pitch_rad: -1.5, roll_rad: 0.8, ..CameraPose::level(DVec3::new(20.0, 9.0, 1.0), -2.5) },
+            CameraPose {
+                pitch_rad: 1.2,
+                ..CameraPose::level(DVec3::new(12.0, 5.0, 3.0), 2.0)
+            },
+            CameraPose {
+                pitch_rad: -1.5,
+                roll_rad: 0.8,
+                ..CameraPose::level(DVec3::new(20.0, 9.0, 1.0), -2.5)
+            },
         ] {
             let f = render(&lens, &config(DofMode::Fast, 1), &scene, &pose);
-            assert!(f.depth_m.data.iter().all(|z| z.is_finite() && *z > 0.0), "{ceiling:?} {pose:?}");
+            assert!(
+                f.depth_m.data.iter().all(|z| z.is_finite() && *z > 0.0),
+                "{ceiling:?} {pose:?}"
+            );
             assert!(f.luminance.data.iter().all(|l| l.is_finite() && *l > 0.0));
         }
     }
@@ -95,14 +127,26 @@ fn every_pixel_sees_something_finite() {
 
 #[test]
 fn bad_input_is_a_clear_error() {
-    let lens = ThinLens { f_number: 0.0, ..ThinLens::default() };
+    let lens = ThinLens {
+        f_number: 0.0,
+        ..ThinLens::default()
+    };
     let err = Renderer::new(&lens, &RenderConfig::default()).unwrap_err();
     assert!(err.to_string().contains("camera.f_number"), "{err}");
-    let lens = ThinLens { f_number: -2.0, ..ThinLens::default() };
+    let lens = ThinLens {
+        f_number: -2.0,
+        ..ThinLens::default()
+    };
     assert!(Renderer::new(&lens, &RenderConfig::default()).is_err());
-    let cfg = RenderConfig { exact_samples_per_pixel: 0, ..RenderConfig::default() };
+    let cfg = RenderConfig {
+        exact_samples_per_pixel: 0,
+        ..RenderConfig::default()
+    };
     let err = Renderer::new(&ThinLens::default(), &cfg).unwrap_err();
-    assert!(err.to_string().contains("render.exact_samples_per_pixel"), "{err}");
+    assert!(
+        err.to_string().contains("render.exact_samples_per_pixel"),
+        "{err}"
+    );
     let mut r = Renderer::new(&cropped_lens(32, 24, 1.6), &RenderConfig::default()).unwrap();
     assert!(r.set_f_number(0.0).is_err());
     assert!(r.set_focus_distance_m(0.01).is_err());
@@ -112,17 +156,31 @@ fn bad_input_is_a_clear_error() {
     let mut frame = Frame::new(32, 24);
     let inside = CameraPose::level(DVec3::new(5.1, 5.0, 1.0), 0.0);
     match r.render(&scene, &inside, &mut frame) {
-        Err(RenderError::PoseInsideObstacle { obstacle, .. }) => assert_eq!(obstacle, Obstacle::Trunk(0)),
+        Err(RenderError::PoseInsideObstacle { obstacle, .. }) => {
+            assert_eq!(obstacle, Obstacle::Trunk(0))
+        }
         other => panic!("expected PoseInsideObstacle, got {other:?}"),
     }
     let outside = CameraPose::level(DVec3::new(-1.0, 5.0, 1.0), 0.0);
-    assert!(matches!(r.render(&scene, &outside, &mut frame), Err(RenderError::PoseInsideObstacle { obstacle: Obstacle::Wall, .. })));
+    assert!(matches!(
+        r.render(&scene, &outside, &mut frame),
+        Err(RenderError::PoseInsideObstacle {
+            obstacle: Obstacle::Wall,
+            ..
+        })
+    ));
     let nan = CameraPose::level(DVec3::new(f64::NAN, 5.0, 1.0), 0.0);
-    assert!(matches!(r.render(&scene, &nan, &mut frame), Err(RenderError::NonFinitePose { .. })));
+    assert!(matches!(
+        r.render(&scene, &nan, &mut frame),
+        Err(RenderError::NonFinitePose { .. })
+    ));
 
     scene.materials[0] = Material {
         albedo: 0.3,
-        texture: Texture::Image { path: "/nonexistent/bark.png".into(), tile_size_m: [0.5, 0.5] },
+        texture: Texture::Image {
+            path: "/nonexistent/bark.png".into(),
+            tile_size_m: [0.5, 0.5],
+        },
     };
     let ok = CameraPose::level(DVec3::new(2.0, 5.0, 1.0), 0.0);
     let err = r.render(&scene, &ok, &mut frame).unwrap_err();
@@ -130,19 +188,33 @@ fn bad_input_is_a_clear_error() {
     let dir = tempfile::tempdir().unwrap();
     let junk = dir.path().join("junk.png");
     std::fs::write(&junk, b"not a png").unwrap();
-    scene.materials[0].texture = Texture::Image { path: junk.clone(), tile_size_m: [0.5, 0.5] };
+    scene.materials[0].texture = Texture::Image {
+        path: junk.clone(),
+        tile_size_m: [0.5, 0.5],
+    };
     let err = r.render(&scene, &ok, &mut frame).unwrap_err();
-    assert!(matches!(err, RenderError::TextureDecode { .. }) && err.to_string().contains("junk.png"), "{err}");
+    assert!(
+        matches!(err, RenderError::TextureDecode { .. }) && err.to_string().contains("junk.png"),
+        "{err}"
+    );
     scene.materials[0].albedo = 7.0;
     let err = r.render(&scene, &ok, &mut frame).unwrap_err();
-    assert!(err.to_string().contains("scene.materials[0].albedo"), "{err}");
+    assert!(
+        err.to_string().contains("scene.materials[0].albedo"),
+        "{err}"
+    );
 }
 
 #[test]
 fn image_textures_are_used_and_cached() {
     let dir = tempfile::tempdir().unwrap();
     let (scene, pose) = edge_scene(dir.path(), 3.0);
-    let f = render(&cropped_lens(96, 8, 22.0), &config(DofMode::Pinhole, 1), &scene, &pose);
+    let f = render(
+        &cropped_lens(96, 8, 22.0),
+        &config(DofMode::Pinhole, 1),
+        &scene,
+        &pose,
+    );
     let p = column_profile(&f.luminance);
     // Image right is world −y: white (albedo 0.5 / mean 0.5 → 1.0, times the
     // wall's ambient-only 0.4) on the left of the edge, black on the right.
@@ -155,7 +227,12 @@ fn coc_map_follows_depth() {
     let lens = cropped_lens(64, 48, 1.6);
     let mut r = Renderer::new(&lens, &RenderConfig::default()).unwrap();
     let mut f = Frame::new(1, 1);
-    r.render(&scene, &CameraPose::level(DVec3::new(1.5, 5.0, 1.2), 0.0), &mut f).unwrap();
+    r.render(
+        &scene,
+        &CameraPose::level(DVec3::new(1.5, 5.0, 1.2), 0.0),
+        &mut f,
+    )
+    .unwrap();
     let coc = r.coc_map_px();
     for (c, z) in coc.data.iter().zip(&f.depth_m.data) {
         assert!((*c as f64 - lens.coc_px(*z as f64)).abs() < 1e-4);

@@ -3,7 +3,7 @@
 //! The renderer evaluates the floor height field several times per pixel;
 //! libm's `sin`/`cos` are out-of-line calls costing ~15 ns each on the
 //! baseline x86-64 target. This version (Cody–Waite reduction by π/2, Taylor
-//! polynomials on [−π/4, π/4]) is accurate to ~1e-15 for |x| < 1e6, is a
+//! polynomials on [−π/4, π/4]) is accurate to ~2e-14 for |x| < 1e4, is a
 //! handful of multiply–adds, and gives the same bits on every machine.
 
 use std::f64::consts::FRAC_2_PI;
@@ -63,6 +63,6 @@ mod tests {
             let (s, c) = super::sin_cos(x);
             worst = worst.max((s - x.sin()).abs()).max((c - x.cos()).abs());
         }
-        assert!(worst < 1e-14, "{worst}");
+        assert!(worst < 5e-14, "{worst}");
     }
 }

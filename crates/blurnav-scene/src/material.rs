@@ -139,7 +139,10 @@ impl Texture {
             }
             Texture::Image { path, tile_size_m } => {
                 if path.as_os_str().is_empty() {
-                    return Err(ConfigError::new("path", "must name an image file, got \"\""));
+                    return Err(ConfigError::new(
+                        "path",
+                        "must name an image file, got \"\"",
+                    ));
                 }
                 check_positive("tile_size_m[0]", tile_size_m[0])?;
                 check_positive("tile_size_m[1]", tile_size_m[1])

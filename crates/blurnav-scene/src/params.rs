@@ -13,10 +13,7 @@ pub struct ForestParams {
     /// Ceiling height above `z = 0` in metres; `None` (written `false` in
     /// TOML) leaves the room open (walls and trunks then rise forever).
     /// Default `Some(4.0)`.
-    #[serde(
-        serialize_with = "ser_opt_height",
-        deserialize_with = "de_opt_height"
-    )]
+    #[serde(serialize_with = "ser_opt_height", deserialize_with = "de_opt_height")]
     pub ceiling_height_m: Option<f64>,
     /// Trunks per 100 m² of fill region. Default 8.0.
     pub density_per_100m2: f64,
@@ -93,7 +90,10 @@ impl ForestParams {
         if !(self.density_per_100m2.is_finite() && self.density_per_100m2 >= 0.0) {
             return Err(ConfigError::new(
                 "density_per_100m2",
-                format!("must be a finite number ≥ 0, got {}", self.density_per_100m2),
+                format!(
+                    "must be a finite number ≥ 0, got {}",
+                    self.density_per_100m2
+                ),
             ));
         }
         let [r0, r1] = self.trunk_radius_range_m;
@@ -143,13 +143,17 @@ impl ForestParams {
         if !(self.floor_bump_amplitude_m.is_finite() && self.floor_bump_amplitude_m >= 0.0) {
             return Err(ConfigError::new(
                 "floor_bump_amplitude_m",
-                format!("must be a finite number ≥ 0, got {}", self.floor_bump_amplitude_m),
+                format!(
+                    "must be a finite number ≥ 0, got {}",
+                    self.floor_bump_amplitude_m
+                ),
             ));
         }
         check_positive("floor_bump_wavelength_m", self.floor_bump_wavelength_m)?;
         // Bumps steeper than ~30° would make the floor a cliff face, and the
         // renderer's floor intersection assumes a gentle height field.
-        let slope = self.floor_bump_amplitude_m * std::f64::consts::TAU / self.floor_bump_wavelength_m;
+        let slope =
+            self.floor_bump_amplitude_m * std::f64::consts::TAU / self.floor_bump_wavelength_m;
         if slope > 0.5 {
             return Err(ConfigError::new(
                 "floor_bump_amplitude_m",

@@ -62,11 +62,7 @@ impl Floor {
         const S3: f64 = 0.866_025_403_784_438_6;
         let (s0, c0) = crate::fastmath::sin_cos(k * x + self.bump_phase_rad[0]);
         let (s1, c1) = crate::fastmath::sin_cos(k * (0.5 * x + S3 * y) + self.bump_phase_rad[1]);
-        (
-            a * (s0 + s1),
-            a * k * (c0 + 0.5 * c1),
-            a * k * S3 * c1,
-        )
+        (a * (s0 + s1), a * k * (c0 + 0.5 * c1), a * k * S3 * c1)
     }
 }
 
@@ -294,7 +290,10 @@ impl Scene {
             if c <= f.bump_amplitude_m {
                 return Err(ConfigError::new(
                     "room.ceiling_m",
-                    format!("must be above the floor bumps ({} m), got {c}", f.bump_amplitude_m),
+                    format!(
+                        "must be above the floor bumps ({} m), got {c}",
+                        f.bump_amplitude_m
+                    ),
                 ));
             }
         }
@@ -313,12 +312,19 @@ impl Scene {
         check_index("wall_material".into(), self.wall_material)?;
         check_index("ceiling_material".into(), self.ceiling_material)?;
         for (i, m) in self.materials.iter().enumerate() {
-            m.validate().map_err(|e| e.within(&format!("materials[{i}]")))?;
+            m.validate()
+                .map_err(|e| e.within(&format!("materials[{i}]")))?;
         }
         let l = &self.lighting;
-        for (name, v) in [("lighting.ambient", l.ambient), ("lighting.sun_intensity", l.sun_intensity)] {
+        for (name, v) in [
+            ("lighting.ambient", l.ambient),
+            ("lighting.sun_intensity", l.sun_intensity),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(ConfigError::new(name, format!("must be a finite number ≥ 0, got {v}")));
+                return Err(ConfigError::new(
+                    name,
+                    format!("must be a finite number ≥ 0, got {v}"),
+                ));
             }
         }
         let s = l.sun_direction;
@@ -333,8 +339,14 @@ impl Scene {
             check_finite(&format!("trunks[{i}].center_xy_m[1]"), t.center_xy_m[1])?;
             check_positive(&format!("trunks[{i}].radius_m"), t.radius_m)?;
             check_index(format!("trunks[{i}].material"), t.material)?;
-            check_finite(&format!("trunks[{i}].texture_offset_m[0]"), t.texture_offset_m[0])?;
-            check_finite(&format!("trunks[{i}].texture_offset_m[1]"), t.texture_offset_m[1])?;
+            check_finite(
+                &format!("trunks[{i}].texture_offset_m[0]"),
+                t.texture_offset_m[0],
+            )?;
+            check_finite(
+                &format!("trunks[{i}].texture_offset_m[1]"),
+                t.texture_offset_m[1],
+            )?;
         }
         Ok(())
     }
@@ -428,10 +440,10 @@ impl Scene {
         if p.z - radius_m < self.floor_height_m(p.x, p.y) {
             return Some(Obstacle::Floor);
         }
-        if let Some(c) = r.ceiling_m {
-            if p.z + radius_m > c {
-                return Some(Obstacle::Ceiling);
-            }
+        if let Some(c) = r.ceiling_m
+            && p.z + radius_m > c
+        {
+            return Some(Obstacle::Ceiling);
         }
         None
     }
@@ -442,7 +454,11 @@ impl Scene {
     pub fn clearance_m(&self, p: DVec3) -> (f64, Obstacle) {
         let r = &self.room;
         let mut best = (p.x - r.min_xy_m[0], Obstacle::Wall);
-        for d in [r.max_xy_m[0] - p.x, p.y - r.min_xy_m[1], r.max_xy_m[1] - p.y] {
+        for d in [
+            r.max_xy_m[0] - p.x,
+            p.y - r.min_xy_m[1],
+            r.max_xy_m[1] - p.y,
+        ] {
             if d < best.0 {
                 best = (d, Obstacle::Wall);
             }
@@ -451,10 +467,10 @@ impl Scene {
         if floor < best.0 {
             best = (floor, Obstacle::Floor);
         }
-        if let Some(c) = r.ceiling_m {
-            if c - p.z < best.0 {
-                best = (c - p.z, Obstacle::Ceiling);
-            }
+        if let Some(c) = r.ceiling_m
+            && c - p.z < best.0
+        {
+            best = (c - p.z, Obstacle::Ceiling);
         }
         for (i, t) in self.trunks.iter().enumerate() {
             let d = (p.x - t.center_xy_m[0]).hypot(p.y - t.center_xy_m[1]) - t.radius_m;

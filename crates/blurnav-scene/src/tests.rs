@@ -5,7 +5,10 @@ use crate::*;
 #[test]
 fn generator_is_seeded_and_respects_spacing_and_keep_out() {
     let mut p = ForestParams::default();
-    p.keep_out.push(KeepOut { center_xy_m: [6.0, 5.0], radius_m: 1.5 });
+    p.keep_out.push(KeepOut {
+        center_xy_m: [6.0, 5.0],
+        radius_m: 1.5,
+    });
     let a = Scene::generate(&p, 7).unwrap();
     let b = Scene::generate(&p, 7).unwrap();
     let c = Scene::generate(&p, 8).unwrap();
@@ -28,27 +31,53 @@ fn generator_is_seeded_and_respects_spacing_and_keep_out() {
 
 #[test]
 fn impossible_density_is_an_error_not_a_hang() {
-    let p = ForestParams { density_per_100m2: 500.0, ..ForestParams::default() };
+    let p = ForestParams {
+        density_per_100m2: 500.0,
+        ..ForestParams::default()
+    };
     match Scene::generate(&p, 1) {
-        Err(SceneError::TooDense { requested, placed, .. }) => assert!(placed < requested),
+        Err(SceneError::TooDense {
+            requested, placed, ..
+        }) => assert!(placed < requested),
         other => panic!("expected TooDense, got {other:?}"),
     }
 }
 
 #[test]
 fn collision_and_clearance() {
-    let mut s = Scene::empty_room(&ForestParams { floor_bump_amplitude_m: 0.0, ..ForestParams::default() }, 0);
+    let mut s = Scene::empty_room(
+        &ForestParams {
+            floor_bump_amplitude_m: 0.0,
+            ..ForestParams::default()
+        },
+        0,
+    );
     s.trunks.push(Trunk::new([5.0, 5.0], 0.2));
     let p = DVec3::new(5.5, 5.0, 1.0);
     assert_eq!(s.collision(p, 0.29), None);
     assert_eq!(s.collision(p, 0.31), Some(Obstacle::Trunk(0)));
     let (d, o) = s.clearance_m(p);
     assert!((d - 0.3).abs() < 1e-12 && o == Obstacle::Trunk(0));
-    assert_eq!(s.collision(DVec3::new(0.1, 5.0, 1.0), 0.2), Some(Obstacle::Wall));
-    assert_eq!(s.collision(DVec3::new(10.0, 5.0, 0.1), 0.2), Some(Obstacle::Floor));
-    assert_eq!(s.collision(DVec3::new(10.0, 5.0, 3.9), 0.2), Some(Obstacle::Ceiling));
-    assert_eq!(s.clearance_m(DVec3::new(10.0, 5.0, 3.5)), (0.5, Obstacle::Ceiling));
-    assert_eq!(s.clearance_m(DVec3::new(10.0, 5.0, 0.25)), (0.25, Obstacle::Floor));
+    assert_eq!(
+        s.collision(DVec3::new(0.1, 5.0, 1.0), 0.2),
+        Some(Obstacle::Wall)
+    );
+    assert_eq!(
+        s.collision(DVec3::new(10.0, 5.0, 0.1), 0.2),
+        Some(Obstacle::Floor)
+    );
+    assert_eq!(
+        s.collision(DVec3::new(10.0, 5.0, 3.9), 0.2),
+        Some(Obstacle::Ceiling)
+    );
+    assert_eq!(
+        s.clearance_m(DVec3::new(10.0, 5.0, 3.5)),
+        (0.5, Obstacle::Ceiling)
+    );
+    assert_eq!(
+        s.clearance_m(DVec3::new(10.0, 5.0, 0.25)),
+        (0.25, Obstacle::Floor)
+    );
     let json = serde_json_like(&Obstacle::Trunk(3));
     assert!(json.contains("trunk"), "{json}");
 }
@@ -83,8 +112,10 @@ fn floor_is_bumpy_bounded_and_gradient_matches() {
 
 #[test]
 fn scene_file_round_trip_and_errors() {
-    let mut p = ForestParams::default();
-    p.ceiling_height_m = None;
+    let p = ForestParams {
+        ceiling_height_m: None,
+        ..ForestParams::default()
+    };
     let s = Scene::generate(&p, 11).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("forest.toml");
@@ -96,7 +127,8 @@ fn scene_file_round_trip_and_errors() {
     assert_eq!(back.room, s.room);
     assert_eq!(back.base_dir.as_deref(), Some(dir.path()));
 
-    let err = Scene::from_toml_str("wall_material = 0\n[room]\nmin_xy_m = [0.0, 0.0]\n").unwrap_err();
+    let err =
+        Scene::from_toml_str("wall_material = 0\n[room]\nmin_xy_m = [0.0, 0.0]\n").unwrap_err();
     assert!(err.to_string().contains("<string>"), "{err}");
     let bad = text.replacen("radius_m = ", "radius_m = -", 1);
     let err = Scene::from_toml_str(&bad).unwrap_err().to_string();
@@ -104,23 +136,69 @@ fn scene_file_round_trip_and_errors() {
     let bad = text.replacen("wall_material = 2", "wall_material = 9", 1);
     let err = Scene::from_toml_str(&bad).unwrap_err().to_string();
     assert!(err.contains("wall_material"), "{err}");
-    let err = Scene::load(dir.path().join("missing.toml")).unwrap_err().to_string();
+    let err = Scene::load(dir.path().join("missing.toml"))
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("missing.toml"), "{err}");
-    let err = Scene::from_toml_str(&format!("{text}\nbogus = 1\n")).unwrap_err().to_string();
+    let err = Scene::from_toml_str(&format!("{text}\nbogus = 1\n"))
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("bogus"), "{err}");
 }
 
 #[test]
 fn params_validation_names_fields() {
     let cases: Vec<(ForestParams, &str)> = vec![
-        (ForestParams { room_size_m: [0.0, 10.0], ..Default::default() }, "room_size_m[0]"),
-        (ForestParams { density_per_100m2: -1.0, ..Default::default() }, "density_per_100m2"),
-        (ForestParams { trunk_radius_range_m: [0.3, 0.1], ..Default::default() }, "trunk_radius_range_m"),
-        (ForestParams { fill_region_m: [[3.0, 0.5], [30.0, 9.5]], ..Default::default() }, "fill_region_m"),
-        (ForestParams { ceiling_height_m: Some(-1.0), ..Default::default() }, "ceiling_height_m"),
-        (ForestParams { floor_bump_wavelength_m: 0.0, ..Default::default() }, "floor_bump_wavelength_m"),
         (
-            ForestParams { keep_out: vec![KeepOut { center_xy_m: [1.0, 1.0], radius_m: f64::NAN }], ..Default::default() },
+            ForestParams {
+                room_size_m: [0.0, 10.0],
+                ..Default::default()
+            },
+            "room_size_m[0]",
+        ),
+        (
+            ForestParams {
+                density_per_100m2: -1.0,
+                ..Default::default()
+            },
+            "density_per_100m2",
+        ),
+        (
+            ForestParams {
+                trunk_radius_range_m: [0.3, 0.1],
+                ..Default::default()
+            },
+            "trunk_radius_range_m",
+        ),
+        (
+            ForestParams {
+                fill_region_m: [[3.0, 0.5], [30.0, 9.5]],
+                ..Default::default()
+            },
+            "fill_region_m",
+        ),
+        (
+            ForestParams {
+                ceiling_height_m: Some(-1.0),
+                ..Default::default()
+            },
+            "ceiling_height_m",
+        ),
+        (
+            ForestParams {
+                floor_bump_wavelength_m: 0.0,
+                ..Default::default()
+            },
+            "floor_bump_wavelength_m",
+        ),
+        (
+            ForestParams {
+                keep_out: vec![KeepOut {
+                    center_xy_m: [1.0, 1.0],
+                    radius_m: f64::NAN,
+                }],
+                ..Default::default()
+            },
             "keep_out[0].radius_m",
         ),
     ];
@@ -133,7 +211,8 @@ fn params_validation_names_fields() {
     p.bark.albedo = 2.0;
     assert_eq!(p.validate().unwrap_err().field, "bark.albedo");
     ForestParams::default().validate().unwrap();
-    let t: ForestParams = toml::from_str("ceiling_height_m = false\ndensity_per_100m2 = 4.0").unwrap();
+    let t: ForestParams =
+        toml::from_str("ceiling_height_m = false\ndensity_per_100m2 = 4.0").unwrap();
     assert_eq!(t.ceiling_height_m, None);
     assert!(toml::from_str::<ForestParams>("densty = 4.0").is_err());
 }

@@ -61,8 +61,8 @@ fn event_frame_640x480(b: divan::Bencher) {
     b.bench_local(|| event_frame_to_rgb_into(black_box(&counts), &mut out));
 }
 
-#[divan::bench(args = [10, 30])]
-fn gif_triptych_frame(b: divan::Bencher, speed: i32) {
+#[divan::bench]
+fn gif_triptych_frame(b: divan::Bencher) {
     let img = sharpness();
     let mut a = RgbImage::default();
     apply_colormap_into(&img, Colormap::Inferno, None, &mut a);
@@ -74,7 +74,6 @@ fn gif_triptych_frame(b: divan::Bencher, speed: i32) {
     b.bench_local(|| {
         let mut w = GifWriter::new(Vec::new(), row.width, row.height, 100)
             .unwrap_or_else(|e| panic!("{e}"));
-        w.set_speed(speed);
         w.add_frame(black_box(&row))
             .unwrap_or_else(|e| panic!("{e}"));
         w.finish().map(|v| v.len()).unwrap_or(0)

@@ -146,16 +146,16 @@ pub fn apply_colormap_into(
     out.width = image.width;
     out.height = image.height;
     out.data.clear();
-    out.data.reserve(3 * image.data.len());
-    for &v in &image.data {
+    out.data.resize(3 * image.data.len(), 0);
+    for (px, &v) in out.data.chunks_exact_mut(3).zip(&image.data) {
         let c = if v.is_nan() {
             NAN_COLOUR
         } else {
             // Clamp in index space; `as usize` saturates so ±∞ is safe too.
-            let i = ((v - lo) * scale).round().clamp(0.0, 255.0) as usize;
+            let i = ((v - lo) * scale + 0.5).clamp(0.0, 255.0) as usize;
             lut[i.min(255)]
         };
-        out.data.extend_from_slice(&c);
+        px.copy_from_slice(&c);
     }
 }
 
@@ -233,16 +233,39 @@ fn event_brightness(count: u32, saturate: u32) -> f32 {
     0.6 + 0.4 * t
 }
 
-/// The 99th percentile of the non-zero counts (at least 2), where the
-/// brightness of an event pixel saturates.
+/// The 99th percentile of the non-zero counts (at least 2, at most 255),
+/// where the brightness of an event pixel saturates; from a histogram, so
+/// no allocation.
 fn saturation_count(counts: impl Iterator<Item = u32>) -> u32 {
-    let mut nz: Vec<u32> = counts.filter(|&c| c > 0).collect();
-    if nz.is_empty() {
+    let mut hist = [0u32; 256];
+    let mut n = 0u64;
+    for c in counts.filter(|&c| c > 0) {
+        hist[c.min(255) as usize] += 1;
+        n += 1;
+    }
+    if n == 0 {
         return 2;
     }
-    let k = ((nz.len() - 1) as f32 * 0.99).round() as usize;
-    let k = k.min(nz.len() - 1);
-    (*nz.select_nth_unstable(k).1).max(2)
+    let want = (n as f64 * 0.99).ceil() as u64;
+    let mut seen = 0u64;
+    for (c, &k) in hist.iter().enumerate() {
+        seen += u64::from(k);
+        if seen >= want {
+            return (c as u32).max(2);
+        }
+    }
+    255
+}
+
+/// Slightly warm white scaled by the count's brightness: reads as "light"
+/// on black without glare.
+fn event_colour(count: u32, saturate: u32) -> Rgb {
+    let b = event_brightness(count, saturate);
+    [
+        (255.0 * b).round() as u8,
+        (246.0 * b).round() as u8,
+        (224.0 * b).round() as u8,
+    ]
 }
 
 /// An event-count frame as a picture: black where nothing fired, white-hot
@@ -260,15 +283,21 @@ pub fn event_frame_to_rgb_into(counts: &Image<u16>, out: &mut RgbImage) {
     out.width = counts.width;
     out.height = counts.height;
     out.data.clear();
-    out.data.reserve(3 * counts.data.len());
-    for &c in &counts.data {
-        // Slightly warm white: reads as "light" on black without glare.
-        let b = event_brightness(u32::from(c), sat);
-        out.data.extend_from_slice(&[
-            (255.0 * b).round() as u8,
-            (246.0 * b).round() as u8,
-            (224.0 * b).round() as u8,
-        ]);
+    out.data.resize(3 * counts.data.len(), 0);
+    // Most pixels are 0 (black, already written); the few counts in use
+    // get their colour from a small table.
+    let mut table = [[0u8; 3]; 64];
+    for (c, t) in table.iter_mut().enumerate() {
+        *t = event_colour(c as u32, sat);
+    }
+    for (px, &c) in out.data.chunks_exact_mut(3).zip(&counts.data) {
+        if c != 0 {
+            let col = table
+                .get(usize::from(c))
+                .copied()
+                .unwrap_or_else(|| event_colour(u32::from(c), sat));
+            px.copy_from_slice(&col);
+        }
     }
 }
 

@@ -5,22 +5,24 @@ use std::io::{BufWriter, Write};
 use std::path::Path;
 
 use crate::VizError;
+use crate::quantize::Quantizer;
 use crate::rgb::RgbImage;
 
 /// Streams RGB frames into an animated, endlessly looping GIF.
 ///
-/// Each frame gets its own 256-colour palette: frames with at most 256
-/// colours (event frames, masks) are stored exactly; others are quantised
-/// with NeuQuant (the `gif` crate's `Frame::from_rgb_speed`), whose
-/// `speed` trades quality (1) for time (30); the default 10 is the `gif`
-/// crate's recommended compromise.
+/// Each frame gets its own palette of up to 256 colours: frames with at
+/// most 256 colours (event frames, masks) are stored exactly; others are
+/// quantised by median cut on a 5-5-5 bit histogram, which keeps small
+/// markers in rare colours (see `quantize.rs` for why not NeuQuant).
 pub struct GifWriter<W: Write> {
     encoder: gif::Encoder<W>,
     width: usize,
     height: usize,
     delay_cs: u16,
-    speed: i32,
     frames: usize,
+    quantizer: Box<Quantizer>,
+    palette: Vec<u8>,
+    indices: Vec<u8>,
 }
 
 impl std::fmt::Debug for GifWriter<BufWriter<File>> {
@@ -79,14 +81,11 @@ impl<W: Write> GifWriter<W> {
             width,
             height,
             delay_cs: delay_cs(delay_ms),
-            speed: 10,
             frames: 0,
+            quantizer: Box::new(Quantizer::new()),
+            palette: Vec::with_capacity(768),
+            indices: Vec::new(),
         })
-    }
-
-    /// NeuQuant speed, 1 (best) to 30 (fastest); values are clamped. Default 10.
-    pub fn set_speed(&mut self, speed: i32) {
-        self.speed = speed.clamp(1, 30);
     }
 
     /// Frames written so far.
@@ -113,7 +112,15 @@ impl<W: Write> GifWriter<W> {
             ));
         }
         let (w, h) = gif_dims(image.width, image.height)?;
-        let mut frame = gif::Frame::from_rgb_speed(w, h, &image.data, self.speed);
+        self.quantizer
+            .quantize(&image.data, &mut self.palette, &mut self.indices);
+        let mut frame = gif::Frame::from_palette_pixels(
+            w,
+            h,
+            std::mem::take(&mut self.indices),
+            self.palette.as_slice(),
+            None,
+        );
         frame.delay = self.delay_cs;
         self.encoder
             .write_frame(&frame)
@@ -121,6 +128,10 @@ impl<W: Write> GifWriter<W> {
                 frame: self.frames,
                 source,
             })?;
+        // Hand the index buffer back for the next frame.
+        if let std::borrow::Cow::Owned(v) = std::mem::take(&mut frame.buffer) {
+            self.indices = v;
+        }
         self.frames += 1;
         Ok(())
     }
@@ -233,9 +244,10 @@ mod tests {
         }
         let n = (3 * w * h) as f64;
         let (mean, mean_332) = (err / n, err_332 / n);
-        // NeuQuant at speed 10 measures ≈ 8.2 here against 13.4 for the fixed palette.
+        // Median cut measures 3.5 here; NeuQuant (speed 10) measured 8.2 and
+        // the fixed 3-3-2 palette gives 13.4.
         assert!(
-            mean < 9.0 && mean < 0.7 * mean_332,
+            mean < 4.5 && mean < 0.35 * mean_332,
             "mean abs error {mean} (3-3-2 palette: {mean_332})"
         );
     }

@@ -37,6 +37,7 @@ mod draw;
 mod error;
 mod gif;
 mod plot;
+mod quantize;
 mod rgb;
 mod text;
 mod window;

@@ -252,9 +252,9 @@ pub fn window_triptych(view: &WindowView<'_>, panel_width_px: usize) -> Result<R
 /// "1 ms", "500 µs", "2 s", "1.5 ms".
 pub fn format_duration_us(us: i64) -> String {
     let a = us.unsigned_abs();
-    if a >= 1_000_000 && a % 100_000 == 0 {
+    if a >= 1_000_000 && a.is_multiple_of(100_000) {
         format!("{} s", crate::plot::short_num(us as f64 * 1e-6))
-    } else if a >= 1000 && a % 100 == 0 {
+    } else if a >= 1000 && a.is_multiple_of(100) {
         format!("{} ms", crate::plot::short_num(us as f64 * 1e-3))
     } else {
         format!("{us} µs")

@@ -1,8 +1,8 @@
 //! Coarse-to-fine Horn–Schunck optical flow with warping.
 //!
 //! Written here rather than taken from a crate: no well-kept pure-Rust crate
-//! computes dense optical flow (imageproc and kornia-rs have none; the
-//! OpenCV bindings need the C++ library). The method is the classical one:
+//! computes dense optical flow (imageproc has none; `opencv` needs the C++
+//! library, `rustflow` wraps C++ code and has not been released since 2020). The method is the classical one:
 //! brightness constancy linearised around the current flow, a quadratic
 //! smoothness term, solved per level by block successive over-relaxation,
 //! with the second image re-warped between solves and the flow carried from
@@ -228,7 +228,11 @@ impl HornSchunck {
         })
         .take(wanted);
         if self.levels.len() == level_sizes.clone().count()
-            && self.levels.iter().zip(level_sizes.clone()).all(|(l, (sw, sh))| l.w == sw && l.h == sh)
+            && self
+                .levels
+                .iter()
+                .zip(level_sizes.clone())
+                .all(|(l, (sw, sh))| l.w == sw && l.h == sh)
         {
             return;
         }

@@ -55,7 +55,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         } => {
             bar.set_length(expected_steps.max(step) as u64);
             bar.set_position(step as u64);
-            bar.set_message(format!("t = {time_s:.2} s, {distance_to_goal_m:.1} m to go"));
+            bar.set_message(format!(
+                "t = {time_s:.2} s, {distance_to_goal_m:.1} m to go"
+            ));
         }
         DemoProgress::Writing => bar.set_message("writing pictures"),
     };
@@ -103,6 +105,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "  wall time        {:.1} s (render {:.1} s, emulate {:.1} s, perceive {:.2} s, fly {:.2} s)",
         t.wall_s, t.render_s, t.emulate_s, t.perceive_s, t.control_s
     );
-    println!("  wrote            {}", args.out.join("summary.json").display());
+    println!(
+        "  wrote            {}",
+        args.out.join("summary.json").display()
+    );
     Ok(())
 }

@@ -44,8 +44,10 @@ pub struct Args {
 
 /// The `[esim]` section of `path`, or the whole file if it has none.
 fn load_config(path: &Path) -> anyhow::Result<EsimConfig> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let table: toml::Table = toml::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let table: toml::Table =
+        toml::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
     let config: EsimConfig = match table.get("esim") {
         Some(section) => section.clone().try_into(),
         None => toml::from_str(&text),

@@ -102,10 +102,10 @@ impl Recorder {
         }
         self.compute_us.push(info.compute_time.as_secs_f64() * 1e6);
         self.blocked += u64::from(c.blocked);
-        if self.write_error.is_none() {
-            if let Err(e) = write_row(&mut *self.sink, c, info) {
-                self.write_error = Some(e);
-            }
+        if self.write_error.is_none()
+            && let Err(e) = write_row(&mut *self.sink, c, info)
+        {
+            self.write_error = Some(e);
         }
     }
 
@@ -153,7 +153,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let mut perception = Perception::new(&lens, &config)
         .with_context(|| format!("configuring perception for {}", args.file.display()))?;
-    perception.set_goal_bearing(args.goal_yaw_deg.to_radians(), args.goal_pitch_deg.to_radians());
+    perception.set_goal_bearing(
+        args.goal_yaw_deg.to_radians(),
+        args.goal_pitch_deg.to_radians(),
+    );
 
     let mut sink: Box<dyn Write> = match &args.out {
         Some(p) => Box::new(BufWriter::new(

@@ -128,13 +128,16 @@ fn parse_pose(text: &str) -> Result<CameraPose> {
     let values: Vec<f64> = text
         .split(',')
         .map(|v| {
-            v.trim()
-                .parse::<f64>()
-                .with_context(|| format!("--pose: {v:?} is not a number (expected x,y,z,yaw,pitch,roll)"))
+            v.trim().parse::<f64>().with_context(|| {
+                format!("--pose: {v:?} is not a number (expected x,y,z,yaw,pitch,roll)")
+            })
         })
         .collect::<Result<_>>()?;
     let [x, y, z, yaw, pitch, roll] = values[..] else {
-        bail!("--pose needs 6 comma-separated numbers x,y,z,yaw,pitch,roll, got {}", values.len());
+        bail!(
+            "--pose needs 6 comma-separated numbers x,y,z,yaw,pitch,roll, got {}",
+            values.len()
+        );
     };
     Ok(CameraPose {
         position_m: DVec3::new(x, y, z),
@@ -163,16 +166,26 @@ fn write_npy(path: &Path, img: &Image<f32>) -> Result<()> {
     for v in &img.data {
         w.write_all(&v.to_le_bytes())?;
     }
-    w.flush().with_context(|| format!("writing {}", path.display()))
+    w.flush()
+        .with_context(|| format!("writing {}", path.display()))
 }
 
-fn write_png(path: &Path, width: usize, height: usize, color: png::ColorType, data: &[u8]) -> Result<()> {
+fn write_png(
+    path: &Path,
+    width: usize,
+    height: usize,
+    color: png::ColorType,
+    data: &[u8],
+) -> Result<()> {
     let file = fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
     let mut enc = png::Encoder::new(BufWriter::new(file), width as u32, height as u32);
     enc.set_color(color);
     enc.set_depth(png::BitDepth::Eight);
-    let mut w = enc.write_header().with_context(|| format!("writing {}", path.display()))?;
-    w.write_image_data(data).with_context(|| format!("writing {}", path.display()))?;
+    let mut w = enc
+        .write_header()
+        .with_context(|| format!("writing {}", path.display()))?;
+    w.write_image_data(data)
+        .with_context(|| format!("writing {}", path.display()))?;
     Ok(())
 }
 
@@ -180,17 +193,31 @@ fn write_png(path: &Path, width: usize, height: usize, color: png::ColorType, da
 fn write_png_gray(path: &Path, img: &Image<f32>) -> Result<()> {
     let mut sorted: Vec<f32> = img.data.iter().copied().filter(|v| v.is_finite()).collect();
     sorted.sort_by(f32::total_cmp);
-    let white = sorted.get(sorted.len() * 99 / 100).copied().unwrap_or(1.0).max(1e-6);
+    let white = sorted
+        .get(sorted.len() * 99 / 100)
+        .copied()
+        .unwrap_or(1.0)
+        .max(1e-6);
     let data: Vec<u8> = img
         .data
         .iter()
         .map(|&v| {
             let l = (v / white).clamp(0.0, 1.0);
-            let s = if l <= 0.003_130_8 { 12.92 * l } else { 1.055 * l.powf(1.0 / 2.4) - 0.055 };
+            let s = if l <= 0.003_130_8 {
+                12.92 * l
+            } else {
+                1.055 * l.powf(1.0 / 2.4) - 0.055
+            };
             (s * 255.0).round() as u8
         })
         .collect();
-    write_png(path, img.width, img.height, png::ColorType::Grayscale, &data)
+    write_png(
+        path,
+        img.width,
+        img.height,
+        png::ColorType::Grayscale,
+        &data,
+    )
 }
 
 /// Map `f(value)` linearly from its min..max onto a blue→green→yellow→red ramp.
@@ -210,13 +237,16 @@ fn write_png_false_colour(path: &Path, img: &Image<f32>, f: impl Fn(f32) -> f32)
     ];
     let mut data = Vec::with_capacity(mapped.len() * 3);
     for v in mapped {
-        let t = if v.is_finite() { ((v - lo) / span).clamp(0.0, 1.0) } else { 1.0 };
+        let t = if v.is_finite() {
+            ((v - lo) / span).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
         let x = t * (STOPS.len() - 1) as f32;
         let i = (x as usize).min(STOPS.len() - 2);
         let fr = x - i as f32;
-        for c in 0..3 {
-            let val = STOPS[i][c] + fr * (STOPS[i + 1][c] - STOPS[i][c]);
-            data.push((val * 255.0).round() as u8);
+        for (a, b) in STOPS[i].iter().zip(&STOPS[i + 1]) {
+            data.push(((a + fr * (b - a)) * 255.0).round() as u8);
         }
     }
     write_png(path, img.width, img.height, png::ColorType::Rgb, &data)

@@ -71,7 +71,7 @@ pub fn parse_duration_us(s: &str) -> Result<i64, String> {
         .parse()
         .map_err(|_| format!("{s:?}: {num:?} is not a number"))?;
     let us = v * scale;
-    if !(us.is_finite() && us >= 1.0 && us < 1e15) {
+    if !(1.0..1e15).contains(&us) {
         return Err(format!("{s:?}: must be at least 1 µs and finite"));
     }
     if (us - us.round()).abs() > 1e-6 {

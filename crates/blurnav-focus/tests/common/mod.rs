@@ -2,6 +2,7 @@
 //! near trunks are vertical bands where a fraction of the pixels fire, on a
 //! sparse background (noise and blurred far structure).
 #![allow(dead_code)]
+#![allow(clippy::unwrap_used)] // test helpers: a panic is the failure report
 
 use blurnav_core::{Event, EventBuffer};
 use rand::{RngExt, SeedableRng};
@@ -41,7 +42,12 @@ pub fn synthetic_window(
             }
             for _ in 0..fires {
                 let t_us = rng.random_range(t0_us..t1_us);
-                events.push(Event { t_us, x, y, on: rng.random::<bool>() });
+                events.push(Event {
+                    t_us,
+                    x,
+                    y,
+                    on: rng.random::<bool>(),
+                });
             }
         }
     }
@@ -60,11 +66,27 @@ pub fn synthetic_recording(seed: u64, t0_us: i64, windows: usize, quiet: &[usize
         }
         let shift = 4 * k as u16;
         let bands = [
-            Band { x0: 100 + shift, x1: 180 + shift, density: 0.15 },
-            Band { x0: 500, x1: 530, density: 0.08 },
+            Band {
+                x0: 100 + shift,
+                x1: 180 + shift,
+                density: 0.15,
+            },
+            Band {
+                x0: 500,
+                x1: 530,
+                density: 0.08,
+            },
         ];
         let start = t0_us + 1000 * k as i64;
-        let w = synthetic_window(seed + k as u64, 640, 480, &bands, 0.002, start, start + 1000);
+        let w = synthetic_window(
+            seed + k as u64,
+            640,
+            480,
+            &bands,
+            0.002,
+            start,
+            start + 1000,
+        );
         all.extend_from(&w);
     }
     all

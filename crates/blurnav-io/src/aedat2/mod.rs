@@ -24,10 +24,15 @@ use crate::{Format, Metadata};
 /// Sensor sizes by the chip names headers use.
 fn geometry_of_chip(name: &str) -> Option<(u32, u32)> {
     let n = name.to_ascii_uppercase();
-    [("DVS128", (128, 128)), ("DAVIS240", (240, 180)), ("DAVIS346", (346, 260)), ("DAVIS640", (640, 480))]
-        .into_iter()
-        .find(|(k, _)| n.contains(k))
-        .map(|(_, g)| g)
+    [
+        ("DVS128", (128, 128)),
+        ("DAVIS240", (240, 180)),
+        ("DAVIS346", (346, 260)),
+        ("DAVIS640", (640, 480)),
+    ]
+    .into_iter()
+    .find(|(k, _)| n.contains(k))
+    .map(|(_, g)| g)
 }
 
 /// Read `#` lines (AEDAT 2.0: until the first line not starting with `#`;
@@ -37,25 +42,37 @@ fn read_hash_header(chunks: &mut Chunks, until_end_marker: bool) -> FResult<Vec<
     loop {
         if chunks.data().is_empty() && !chunks.refill()? {
             if until_end_marker {
-                return Err(Fault::byte(chunks.offset(), "file ends before `#!END-HEADER`"));
+                return Err(Fault::byte(
+                    chunks.offset(),
+                    "file ends before `#!END-HEADER`",
+                ));
             }
             return Ok(lines);
         }
         let data = chunks.data();
         if data[0] != b'#' {
             if until_end_marker {
-                return Err(Fault::byte(chunks.offset(), "header line does not start with `#`"));
+                return Err(Fault::byte(
+                    chunks.offset(),
+                    "header line does not start with `#`",
+                ));
             }
             return Ok(lines);
         }
         let Some(nl) = data.iter().position(|&b| b == b'\n') else {
             if data.len() >= 1 << 20 {
-                return Err(Fault::byte(chunks.offset(), "header line longer than 1 MiB"));
+                return Err(Fault::byte(
+                    chunks.offset(),
+                    "header line longer than 1 MiB",
+                ));
             }
             if chunks.refill()? {
                 continue;
             }
-            return Err(Fault::byte(chunks.offset(), "file ends inside a `#` header line"));
+            return Err(Fault::byte(
+                chunks.offset(),
+                "file ends inside a `#` header line",
+            ));
         };
         let line = String::from_utf8_lossy(&data[..nl]).trim_end().to_string();
         chunks.consume(nl + 1);
@@ -107,7 +124,10 @@ pub(crate) fn open(format: Format, src: Box<dyn Source>) -> FResult<(Metadata, B
                 }
             }
             if k == "Creation time"
-                && let Some(ms) = v.split_whitespace().last().and_then(|s| s.parse::<i64>().ok())
+                && let Some(ms) = v
+                    .split_whitespace()
+                    .last()
+                    .and_then(|s| s.parse::<i64>().ok())
             {
                 meta.start_time_us = Some(ms * 1000);
             }
@@ -118,14 +138,28 @@ pub(crate) fn open(format: Format, src: Box<dyn Source>) -> FResult<(Metadata, B
         meta.height = Some(*h);
     }
     let dec: Box<dyn Decoder> = if format == Format::Aedat3 {
-        Box::new(Aedat3Decoder { chunks, skip: 0, left: 0, size: 8, overflow: 0 })
+        Box::new(Aedat3Decoder {
+            chunks,
+            skip: 0,
+            left: 0,
+            size: 8,
+            overflow: 0,
+        })
     } else {
-        let layout = if chip.as_ref().is_some_and(|(_, n)| n.to_ascii_uppercase().contains("DVS128")) {
+        let layout = if chip
+            .as_ref()
+            .is_some_and(|(_, n)| n.to_ascii_uppercase().contains("DVS128"))
+        {
             Layout::Dvs128
         } else {
             Layout::Davis
         };
-        Box::new(Aedat2Decoder { chunks, layout, last_t: None, wraps: 0 })
+        Box::new(Aedat2Decoder {
+            chunks,
+            layout,
+            last_t: None,
+            wraps: 0,
+        })
     };
     Ok((meta, dec))
 }
@@ -143,7 +177,10 @@ impl Decoder for Aedat2Decoder {
                 if !self.chunks.data().is_empty() {
                     return Err(Fault::byte(
                         self.chunks.offset(),
-                        format!("file ends {} bytes into an 8-byte AEDAT 2.0 event", self.chunks.data().len()),
+                        format!(
+                            "file ends {} bytes into an 8-byte AEDAT 2.0 event",
+                            self.chunks.data().len()
+                        ),
                     ));
                 }
                 return Ok(false);
@@ -161,12 +198,20 @@ impl Decoder for Aedat2Decoder {
                 self.last_t = Some(t32);
                 let t = t32 + (self.wraps << 32);
                 let (x, y, on) = match self.layout {
-                    Layout::Dvs128 => (127 - ((a >> 1) & 0x7f) as u16, ((a >> 8) & 0x7f) as u16, a & 1 == 1),
+                    Layout::Dvs128 => (
+                        127 - ((a >> 1) & 0x7f) as u16,
+                        ((a >> 8) & 0x7f) as u16,
+                        a & 1 == 1,
+                    ),
                     Layout::Davis => {
                         if a & (1 << 31) != 0 || a & (1 << 10) != 0 {
                             continue;
                         }
-                        (((a >> 12) & 0x3ff) as u16, ((a >> 22) & 0x1ff) as u16, (a >> 11) & 1 == 1)
+                        (
+                            ((a >> 12) & 0x3ff) as u16,
+                            ((a >> 22) & 0x1ff) as u16,
+                            (a >> 11) & 1 == 1,
+                        )
                     }
                 };
                 out.t_us.push(t);
@@ -188,7 +233,10 @@ impl Decoder for Aedat3Decoder {
         while out.len() < target {
             if self.chunks.data().is_empty() && !self.chunks.refill()? {
                 if self.skip > 0 || self.left > 0 {
-                    return Err(Fault::byte(self.chunks.offset(), "file ends inside a packet"));
+                    return Err(Fault::byte(
+                        self.chunks.offset(),
+                        "file ends inside a packet",
+                    ));
                 }
                 return Ok(false);
             }
@@ -200,7 +248,10 @@ impl Decoder for Aedat3Decoder {
             }
             if self.left > 0 {
                 if self.chunks.data().len() < self.size && !self.chunks.refill()? {
-                    return Err(Fault::byte(self.chunks.offset(), "file ends inside a polarity event"));
+                    return Err(Fault::byte(
+                        self.chunks.offset(),
+                        "file ends inside a polarity event",
+                    ));
                 }
                 let data = self.chunks.data();
                 let n = ((data.len() / self.size) as u64).min(self.left) as usize;
@@ -223,7 +274,10 @@ impl Decoder for Aedat3Decoder {
             if self.chunks.data().len() < 28 && !self.chunks.refill()? {
                 return Err(Fault::byte(
                     self.chunks.offset(),
-                    format!("file ends {} bytes into a 28-byte packet header", self.chunks.data().len()),
+                    format!(
+                        "file ends {} bytes into a 28-byte packet header",
+                        self.chunks.data().len()
+                    ),
                 ));
             }
             let at = self.chunks.offset();
@@ -232,13 +286,21 @@ impl Decoder for Aedat3Decoder {
             let kind = i16::from_le_bytes([h[0], h[1]]);
             let (size, overflow, capacity) = (i32_at(4), i32_at(12), i32_at(20));
             if size <= 0 || capacity < 0 || overflow < 0 {
-                return Err(Fault::byte(at, format!("packet header: event size {size}, capacity {capacity}, overflow {overflow}")));
+                return Err(Fault::byte(
+                    at,
+                    format!(
+                        "packet header: event size {size}, capacity {capacity}, overflow {overflow}"
+                    ),
+                ));
             }
             self.chunks.consume(28);
             let bytes = size as u64 * capacity as u64;
             if kind == 1 {
                 if size < 8 {
-                    return Err(Fault::byte(at + 4, format!("polarity event size {size} is below 8")));
+                    return Err(Fault::byte(
+                        at + 4,
+                        format!("polarity event size {size} is below 8"),
+                    ));
                 }
                 self.size = size as usize;
                 self.left = capacity as u64;
@@ -256,7 +318,8 @@ mod tests {
     use super::*;
 
     fn decode(bytes: Vec<u8>, f: Format) -> (Metadata, EventBuffer) {
-        let mut r = crate::EventReader::from_bytes(bytes, Some(f), std::path::Path::new("t")).expect("open");
+        let mut r = crate::EventReader::from_bytes(bytes, Some(f), std::path::Path::new("t"))
+            .expect("open");
         let mut b = EventBuffer::new();
         r.read_to_end(&mut b).expect("read");
         (r.metadata().clone(), b)
@@ -264,7 +327,8 @@ mod tests {
 
     #[test]
     fn aedat2_davis_and_dvs128_layouts() {
-        let mut f = b"#!AER-DAT2.0\r\n# AEChip: eu.seebetter.ini.chips.davis.DAVIS240C\r\n".to_vec();
+        let mut f =
+            b"#!AER-DAT2.0\r\n# AEChip: eu.seebetter.ini.chips.davis.DAVIS240C\r\n".to_vec();
         let ev = |f: &mut Vec<u8>, a: u32, t: i32| {
             f.extend_from_slice(&a.to_be_bytes());
             f.extend_from_slice(&t.to_be_bytes());
@@ -276,7 +340,15 @@ mod tests {
         let (m, b) = decode(f, Format::Aedat2);
         assert_eq!(m.resolution(), Some((240, 180)));
         assert_eq!(b.len(), 3);
-        assert_eq!(b.get(0), blurnav_core::Event { t_us: 5, x: 200, y: 17, on: true });
+        assert_eq!(
+            b.get(0),
+            blurnav_core::Event {
+                t_us: 5,
+                x: 200,
+                y: 17,
+                on: true
+            }
+        );
         assert_eq!((b.x[1], b.y[1], b.on[1]), (3, 179, false));
         assert_eq!(b.t_us[2], (1i64 << 32) + i64::from(i32::MIN) + 4);
         let mut g = b"#!AER-DAT2.0\r\n# AEChip: ch.unizh.ini.jaer.chip.retina.DVS128\r\n".to_vec();
@@ -284,12 +356,21 @@ mod tests {
         g.extend_from_slice(&7i32.to_be_bytes());
         let (m, b) = decode(g, Format::Aedat2);
         assert_eq!(m.resolution(), Some((128, 128)));
-        assert_eq!(b.get(0), blurnav_core::Event { t_us: 7, x: 9, y: 5, on: true });
+        assert_eq!(
+            b.get(0),
+            blurnav_core::Event {
+                t_us: 7,
+                x: 9,
+                y: 5,
+                on: true
+            }
+        );
     }
 
     #[test]
     fn aedat3_polarity_packets() {
-        let mut f = b"#!AER-DAT3.1\r\n#Format: RAW\r\n#Source 1: DAVIS346B\r\n#!END-HEADER\r\n".to_vec();
+        let mut f =
+            b"#!AER-DAT3.1\r\n#Format: RAW\r\n#Source 1: DAVIS346B\r\n#!END-HEADER\r\n".to_vec();
         let header = |f: &mut Vec<u8>, kind: i16, size: i32, overflow: i32, cap: i32| {
             f.extend_from_slice(&kind.to_le_bytes());
             f.extend_from_slice(&1i16.to_le_bytes());
@@ -300,7 +381,11 @@ mod tests {
         header(&mut f, 2, 12, 0, 2); // a frame-ish packet to skip
         f.extend_from_slice(&[0xAB; 24]);
         header(&mut f, 1, 8, 1, 3);
-        for (x, y, on, valid, t) in [(10u32, 20u32, true, true, 100i32), (1, 2, false, false, 101), (345, 259, false, true, 102)] {
+        for (x, y, on, valid, t) in [
+            (10u32, 20u32, true, true, 100i32),
+            (1, 2, false, false, 101),
+            (345, 259, false, true, 102),
+        ] {
             let d = (x << 17) | (y << 2) | (u32::from(on) << 1) | u32::from(valid);
             f.extend_from_slice(&d.to_le_bytes());
             f.extend_from_slice(&t.to_le_bytes());
@@ -308,7 +393,23 @@ mod tests {
         let (m, b) = decode(f, Format::Aedat3);
         assert_eq!(m.resolution(), Some((346, 260)));
         assert_eq!(b.len(), 2);
-        assert_eq!(b.get(0), blurnav_core::Event { t_us: (1 << 31) | 100, x: 10, y: 20, on: true });
-        assert_eq!(b.get(1), blurnav_core::Event { t_us: (1 << 31) | 102, x: 345, y: 259, on: false });
+        assert_eq!(
+            b.get(0),
+            blurnav_core::Event {
+                t_us: (1 << 31) | 100,
+                x: 10,
+                y: 20,
+                on: true
+            }
+        );
+        assert_eq!(
+            b.get(1),
+            blurnav_core::Event {
+                t_us: (1 << 31) | 102,
+                x: 345,
+                y: 259,
+                on: false
+            }
+        );
     }
 }

@@ -1,13 +1,13 @@
 //! AEDAT4 decoder: packet by packet, buffers reused across packets.
 
-use std::io::{BufReader, Cursor, Read, Seek, SeekFrom};
+use std::io::{BufReader, Read, Seek, SeekFrom};
 
 use blurnav_core::EventBuffer;
 
 use super::flatbuf::{self, Buf, PacketEntry};
 use super::{Aedat4Compression, MAX_PACKET_BYTES, xml};
 use crate::error::{FResult, Fault};
-use crate::reader::{Decoder, Source};
+use crate::reader::{Decoder, Fill, Source};
 use crate::{Format, Metadata};
 
 const MAGIC: &[u8; 14] = b"#!AER-DAT4.0\r\n";
@@ -22,7 +22,6 @@ struct Aedat4Decoder {
     event_stream: Option<i32>,
     payload: Vec<u8>,
     plain: Vec<u8>,
-    lz4: lz4_flex::frame::FrameDecoder<Cursor<Vec<u8>>>,
     zstd: Option<zstd::bulk::Decompressor<'static>>,
     /// Event-stream packets from the data table, by byte offset.
     table: Vec<PacketEntry>,
@@ -48,16 +47,24 @@ pub(crate) fn open(src: Box<dyn Source>) -> FResult<(Metadata, Box<dyn Decoder>)
     let file_len = src.seek(SeekFrom::End(0))?;
     src.seek(SeekFrom::Start(0))?;
     let mut magic = [0u8; 18];
-    src.read_exact(&mut magic).map_err(truncated(0, "AEDAT4 magic and header length"))?;
+    src.read_exact(&mut magic)
+        .map_err(truncated(0, "AEDAT4 magic and header length"))?;
     if &magic[..14] != MAGIC {
         return Err(Fault::byte(0, "missing the `#!AER-DAT4.0\\r\\n` magic"));
     }
     let hlen = u32::from_le_bytes([magic[14], magic[15], magic[16], magic[17]]) as u64;
     if hlen > file_len - 18 {
-        return Err(Fault::byte(14, format!("IOHeader length {hlen} exceeds the {} bytes left", file_len - 18)));
+        return Err(Fault::byte(
+            14,
+            format!(
+                "IOHeader length {hlen} exceeds the {} bytes left",
+                file_len - 18
+            ),
+        ));
     }
     let mut hbuf = vec![0u8; hlen as usize];
-    src.read_exact(&mut hbuf).map_err(truncated(18, "IOHeader"))?;
+    src.read_exact(&mut hbuf)
+        .map_err(truncated(18, "IOHeader"))?;
     let fb = Buf(&hbuf);
     let bad = |r: String| Fault::byte(18, format!("IOHeader: {r}"));
     let root = fb.root(None).map_err(bad)?;
@@ -83,9 +90,11 @@ pub(crate) fn open(src: Box<dyn Source>) -> FResult<(Metadata, Box<dyn Decoder>)
         meta.height = s.size_y;
         meta.camera = s.source.clone();
     }
-    meta.header.push(("compression".into(), compression.name().into()));
+    meta.header
+        .push(("compression".into(), compression.name().into()));
     for s in &streams {
-        meta.header.push((format!("stream {}", s.id), s.type_identifier.clone()));
+        meta.header
+            .push((format!("stream {}", s.id), s.type_identifier.clone()));
     }
     let data_start = 18 + hlen;
     let table_ok = table_pos >= data_start as i64 && (table_pos as u64) < file_len;
@@ -98,7 +107,6 @@ pub(crate) fn open(src: Box<dyn Source>) -> FResult<(Metadata, Box<dyn Decoder>)
         event_stream: ev.map(|s| s.id),
         payload: Vec::new(),
         plain: Vec::new(),
-        lz4: lz4_flex::frame::FrameDecoder::new(Cursor::new(Vec::new())),
         zstd: None,
         table: Vec::new(),
         window: None,
@@ -111,11 +119,18 @@ pub(crate) fn open(src: Box<dyn Source>) -> FResult<(Metadata, Box<dyn Decoder>)
         match dec.read_table(table_pos as u64, file_len) {
             Ok(t) => {
                 let stream = dec.event_stream;
-                dec.table = t.into_iter().filter(|e| Some(e.stream_id) == stream).collect();
-                meta.event_count = Some(dec.table.iter().map(|e| e.num_elements.max(0) as u64).sum());
+                dec.table = t
+                    .into_iter()
+                    .filter(|e| Some(e.stream_id) == stream)
+                    .collect();
+                meta.event_count =
+                    Some(dec.table.iter().map(|e| e.num_elements.max(0) as u64).sum());
             }
             Err(Fault::Byte { offset, reason }) => {
-                meta.header.push(("data table".into(), format!("unreadable at byte {offset}: {reason}")));
+                meta.header.push((
+                    "data table".into(),
+                    format!("unreadable at byte {offset}: {reason}"),
+                ));
             }
             Err(e) => return Err(e),
         }
@@ -128,14 +143,20 @@ impl Aedat4Decoder {
     fn read_table(&mut self, at: u64, file_len: u64) -> FResult<Vec<PacketEntry>> {
         let len = file_len - at;
         if len as usize > MAX_PACKET_BYTES {
-            return Err(Fault::byte(at, format!("data table of {len} bytes is implausibly large")));
+            return Err(Fault::byte(
+                at,
+                format!("data table of {len} bytes is implausibly large"),
+            ));
         }
         self.src.seek(SeekFrom::Start(at))?;
         let mut raw = std::mem::take(&mut self.payload);
         raw.resize(len as usize, 0);
-        self.src.read_exact(&mut raw).map_err(truncated(at, "data table"))?;
+        self.src
+            .read_exact(&mut raw)
+            .map_err(truncated(at, "data table"))?;
         let r = self.decompress(&raw, at).and_then(|()| {
-            let body = size_prefixed(&self.plain).map_err(|r| Fault::byte(at, format!("data table: {r}")))?;
+            let body = size_prefixed(&self.plain)
+                .map_err(|r| Fault::byte(at, format!("data table: {r}")))?;
             flatbuf::read_data_table(body).map_err(|r| Fault::byte(at, format!("data table: {r}")))
         });
         self.payload = raw;
@@ -149,17 +170,8 @@ impl Aedat4Decoder {
         match self.compression {
             Aedat4Compression::None => self.plain.extend_from_slice(raw),
             Aedat4Compression::Lz4 | Aedat4Compression::Lz4High => {
-                // Reuse one frame decoder (and its block buffers) for every
-                // packet: swap the payload in as its input.
-                let cur = self.lz4.get_mut();
-                cur.get_mut().clear();
-                cur.get_mut().extend_from_slice(raw);
-                cur.set_position(0);
-                let r = (&mut self.lz4).take(limit).read_to_end(&mut self.plain);
-                if let Err(e) = r {
-                    self.lz4 = lz4_flex::frame::FrameDecoder::new(Cursor::new(Vec::new()));
-                    return Err(Fault::byte(at, format!("LZ4 frame: {e}")));
-                }
+                super::lz4::decompress_frame(raw, &mut self.plain, MAX_PACKET_BYTES)
+                    .map_err(|e| Fault::byte(at, format!("LZ4 frame: {e}")))?;
             }
             Aedat4Compression::Zstd | Aedat4Compression::ZstdHigh => {
                 let size = zstd::zstd_safe::get_frame_content_size(raw)
@@ -176,7 +188,12 @@ impl Aedat4Decoder {
                         }
                     }
                     Some(n) => {
-                        return Err(Fault::byte(at, format!("ZSTD frame declares {n} bytes, over the {MAX_PACKET_BYTES}-byte limit")));
+                        return Err(Fault::byte(
+                            at,
+                            format!(
+                                "ZSTD frame declares {n} bytes, over the {MAX_PACKET_BYTES}-byte limit"
+                            ),
+                        ));
                     }
                     None => {
                         let d = zstd::stream::read::Decoder::with_buffer(raw).map_err(Fault::Io)?;
@@ -188,15 +205,23 @@ impl Aedat4Decoder {
             }
         }
         if self.plain.len() > MAX_PACKET_BYTES {
-            return Err(Fault::byte(at, format!("packet decompresses to more than {MAX_PACKET_BYTES} bytes")));
+            return Err(Fault::byte(
+                at,
+                format!("packet decompresses to more than {MAX_PACKET_BYTES} bytes"),
+            ));
         }
         Ok(())
     }
 
     /// `pos`: the payload offset, which is what the table's ByteOffset holds.
     fn skip_by_table(&self, pos: u64) -> bool {
-        let Some((t0, t1)) = self.window else { return false };
-        match self.table.binary_search_by_key(&(pos as i64), |e| e.byte_offset) {
+        let Some((t0, t1)) = self.window else {
+            return false;
+        };
+        match self
+            .table
+            .binary_search_by_key(&(pos as i64), |e| e.byte_offset)
+        {
             Ok(i) => self.table[i].t_end < t0 || self.table[i].t_start >= t1,
             Err(_) => false,
         }
@@ -209,10 +234,8 @@ impl Aedat4Decoder {
         let r = self.undelivered.clone();
         let n = (r.len() / 16).min(max);
         let end = r.start + 16 * n;
-        out.t_us.reserve(n);
-        out.x.reserve(n);
-        out.y.reserve(n);
-        out.on.reserve(n);
+        let mut fill = Fill::new(out);
+        fill.ensure(n);
         for e in self.plain[r.start..end].chunks_exact(16) {
             let t = i64::from_le_bytes([e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7]]);
             let x = i16::from_le_bytes([e[8], e[9]]);
@@ -224,10 +247,7 @@ impl Aedat4Decoder {
                     format!("event packet: event at t = {t} has negative coordinates ({x}, {y})"),
                 ));
             }
-            out.t_us.push(t);
-            out.x.push(x as u16);
-            out.y.push(y as u16);
-            out.on.push(e[12] != 0);
+            fill.put(t, x as u16, y as u16, e[12] != 0);
         }
         self.undelivered = end..r.end;
         Ok(())
@@ -235,8 +255,16 @@ impl Aedat4Decoder {
 }
 
 fn size_prefixed(b: &[u8]) -> Result<&[u8], String> {
-    let n = b.get(..4).map(|s| u32::from_le_bytes([s[0], s[1], s[2], s[3]]) as usize).ok_or("no size prefix")?;
-    b.get(4..4 + n).ok_or_else(|| format!("size prefix {n} exceeds the {} bytes decompressed", b.len() - 4))
+    let n = b
+        .get(..4)
+        .map(|s| u32::from_le_bytes([s[0], s[1], s[2], s[3]]) as usize)
+        .ok_or("no size prefix")?;
+    b.get(4..4 + n).ok_or_else(|| {
+        format!(
+            "size prefix {n} exceeds the {} bytes decompressed",
+            b.len() - 4
+        )
+    })
 }
 
 impl Decoder for Aedat4Decoder {
@@ -253,16 +281,24 @@ impl Decoder for Aedat4Decoder {
             let at = self.pos;
             let left = self.end - at;
             if left < 8 {
-                return Err(Fault::byte(at, format!("file ends {left} bytes into an 8-byte packet header")));
+                return Err(Fault::byte(
+                    at,
+                    format!("file ends {left} bytes into an 8-byte packet header"),
+                ));
             }
             let mut h = [0u8; 8];
-            self.src.read_exact(&mut h).map_err(truncated(at, "packet header"))?;
+            self.src
+                .read_exact(&mut h)
+                .map_err(truncated(at, "packet header"))?;
             let stream = i32::from_le_bytes([h[0], h[1], h[2], h[3]]);
             let size = i32::from_le_bytes([h[4], h[5], h[6], h[7]]);
             if size < 0 || size as u64 > left - 8 {
                 return Err(Fault::byte(
                     at + 4,
-                    format!("packet of stream {stream} declares {size} bytes but {} remain", left - 8),
+                    format!(
+                        "packet of stream {stream} declares {size} bytes but {} remain",
+                        left - 8
+                    ),
                 ));
             }
             self.pos = at + 8 + size as u64;
@@ -272,7 +308,10 @@ impl Decoder for Aedat4Decoder {
             }
             let mut raw = std::mem::take(&mut self.payload);
             raw.resize(size as usize, 0);
-            let r = self.src.read_exact(&mut raw).map_err(truncated(at + 8, "packet payload"));
+            let r = self
+                .src
+                .read_exact(&mut raw)
+                .map_err(truncated(at + 8, "packet payload"));
             let r = r.and_then(|()| self.decompress(&raw, at + 8));
             self.payload = raw;
             r?;
@@ -280,7 +319,9 @@ impl Decoder for Aedat4Decoder {
             let body = size_prefixed(&self.plain).map_err(bad)?;
             let fb = Buf(body);
             let root = fb.root(Some(b"EVTS")).map_err(bad)?;
-            let Some(field) = fb.field(root, 0).map_err(bad)? else { continue };
+            let Some(field) = fb.field(root, 0).map_err(bad)? else {
+                continue;
+            };
             let (start, n) = fb.vector(field, 16).map_err(bad)?;
             // Positions in `plain` (the body starts after the 4-byte prefix).
             self.undelivered = 4 + start..4 + start + 16 * n;

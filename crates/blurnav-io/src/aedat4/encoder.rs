@@ -8,9 +8,9 @@ use blurnav_core::EventBuffer;
 
 use super::flatbuf::{self, PacketEntry};
 use super::{Aedat4Compression, xml};
+use crate::Metadata;
 use crate::error::{FResult, Fault};
 use crate::writer::{Encoder, Sink};
-use crate::Metadata;
 
 /// Events per packet (DV writes packets of a few thousand events).
 const PACKET_EVENTS: usize = 4096;
@@ -37,7 +37,12 @@ pub(crate) struct Aedat4Encoder {
     count: u64,
 }
 
-fn info_node(meta: &Metadata, compression: Aedat4Compression, size: (u32, u32), pad_to: usize) -> String {
+fn info_node(
+    meta: &Metadata,
+    compression: Aedat4Compression,
+    size: (u32, u32),
+    pad_to: usize,
+) -> String {
     let src = xml::escape(meta.camera.as_deref().unwrap_or("blurnav"));
     let c = compression.name();
     let mut s = format!(
@@ -68,7 +73,11 @@ fn info_node(meta: &Metadata, compression: Aedat4Compression, size: (u32, u32), 
 }
 
 impl Aedat4Encoder {
-    pub(crate) fn new(mut sink: Box<dyn Sink>, meta: &Metadata, compression: Aedat4Compression) -> FResult<Self> {
+    pub(crate) fn new(
+        mut sink: Box<dyn Sink>,
+        meta: &Metadata,
+        compression: Aedat4Compression,
+    ) -> FResult<Self> {
         let size = meta.resolution().unwrap_or((0, 0));
         let info = info_node(meta, compression, size, 0);
         let info = info_node(meta, compression, size, info.len() + INFO_SLACK);
@@ -100,11 +109,16 @@ impl Aedat4Encoder {
             Aedat4Compression::Lz4 | Aedat4Compression::Lz4High => {
                 let mut enc = lz4_flex::frame::FrameEncoder::new(&mut self.packed);
                 enc.write_all(&self.plain)?;
-                enc.finish().map_err(|e| Fault::Io(std::io::Error::other(e)))?;
+                enc.finish()
+                    .map_err(|e| Fault::Io(std::io::Error::other(e)))?;
             }
             Aedat4Compression::Zstd | Aedat4Compression::ZstdHigh => {
                 if self.zstd.is_none() {
-                    let level = if self.compression == Aedat4Compression::Zstd { 3 } else { 19 };
+                    let level = if self.compression == Aedat4Compression::Zstd {
+                        3
+                    } else {
+                        19
+                    };
                     let mut c = zstd::bulk::Compressor::new(level)?;
                     c.include_contentsize(true)?;
                     self.zstd = Some(c);
@@ -154,7 +168,10 @@ impl Encoder for Aedat4Encoder {
         for i in 0..ev.len() {
             let e = ev.get(i);
             if e.x > i16::MAX as u16 || e.y > i16::MAX as u16 {
-                return Err(Fault::event(self.count, format!("x = {}, y = {} exceed AEDAT4's i16", e.x, e.y)));
+                return Err(Fault::event(
+                    self.count,
+                    format!("x = {}, y = {} exceed AEDAT4's i16", e.x, e.y),
+                ));
             }
             self.max_x = self.max_x.max(e.x);
             self.max_y = self.max_y.max(e.y);
@@ -174,8 +191,16 @@ impl Encoder for Aedat4Encoder {
         self.compress()?;
         self.sink.write_all(&self.packed)?;
         let size = self.meta.resolution().unwrap_or((
-            if self.count == 0 { 0 } else { u32::from(self.max_x) + 1 },
-            if self.count == 0 { 0 } else { u32::from(self.max_y) + 1 },
+            if self.count == 0 {
+                0
+            } else {
+                u32::from(self.max_x) + 1
+            },
+            if self.count == 0 {
+                0
+            } else {
+                u32::from(self.max_y) + 1
+            },
         ));
         let info = info_node(&self.meta, self.compression, size, self.info_len);
         let header = flatbuf::write_io_header(self.compression.code(), table_pos as i64, &info);

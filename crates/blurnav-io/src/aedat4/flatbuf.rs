@@ -24,17 +24,26 @@ pub(crate) struct Table {
 
 impl<'a> Buf<'a> {
     pub(crate) fn u16(&self, at: usize) -> Result<u16, String> {
-        let b = self.0.get(at..at + 2).ok_or_else(|| format!("u16 at {at} is out of the {}-byte buffer", self.0.len()))?;
+        let b = self
+            .0
+            .get(at..at + 2)
+            .ok_or_else(|| format!("u16 at {at} is out of the {}-byte buffer", self.0.len()))?;
         Ok(u16::from_le_bytes([b[0], b[1]]))
     }
 
     pub(crate) fn u32(&self, at: usize) -> Result<u32, String> {
-        let b = self.0.get(at..at + 4).ok_or_else(|| format!("u32 at {at} is out of the {}-byte buffer", self.0.len()))?;
+        let b = self
+            .0
+            .get(at..at + 4)
+            .ok_or_else(|| format!("u32 at {at} is out of the {}-byte buffer", self.0.len()))?;
         Ok(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
     }
 
     pub(crate) fn i64(&self, at: usize) -> Result<i64, String> {
-        let b = self.0.get(at..at + 8).ok_or_else(|| format!("i64 at {at} is out of the {}-byte buffer", self.0.len()))?;
+        let b = self
+            .0
+            .get(at..at + 8)
+            .ok_or_else(|| format!("i64 at {at} is out of the {}-byte buffer", self.0.len()))?;
         let mut a = [0u8; 8];
         a.copy_from_slice(b);
         Ok(i64::from_le_bytes(a))
@@ -43,7 +52,10 @@ impl<'a> Buf<'a> {
     /// The root table; checks the 4-byte file identifier when given.
     pub(crate) fn root(&self, ident: Option<&[u8; 4]>) -> Result<Table, String> {
         if let Some(id) = ident {
-            let got = self.0.get(4..8).ok_or("buffer too short for a file identifier")?;
+            let got = self
+                .0
+                .get(4..8)
+                .ok_or("buffer too short for a file identifier")?;
             if got != id {
                 return Err(format!(
                     "file identifier {:?}, expected {:?}",
@@ -60,14 +72,22 @@ impl<'a> Buf<'a> {
         let soff = self.u32(pos)? as i32;
         let vtable = pos as i64 - i64::from(soff);
         if vtable < 0 || vtable as usize + 4 > self.0.len() {
-            return Err(format!("table at {pos}: vtable offset {soff} points outside the buffer"));
+            return Err(format!(
+                "table at {pos}: vtable offset {soff} points outside the buffer"
+            ));
         }
         let vtable = vtable as usize;
         let vtable_len = usize::from(self.u16(vtable)?);
         if vtable_len < 4 || vtable + vtable_len > self.0.len() {
-            return Err(format!("table at {pos}: vtable length {vtable_len} out of range"));
+            return Err(format!(
+                "table at {pos}: vtable length {vtable_len} out of range"
+            ));
         }
-        Ok(Table { pos, vtable, vtable_len })
+        Ok(Table {
+            pos,
+            vtable,
+            vtable_len,
+        })
     }
 
     /// Absolute position of field `i` of `t`, if present.
@@ -82,9 +102,14 @@ impl<'a> Buf<'a> {
 
     /// Follow the uoffset at `at`; returns the target position.
     pub(crate) fn deref(&self, at: usize) -> Result<usize, String> {
-        let target = at.checked_add(self.u32(at)? as usize).ok_or("offset overflow")?;
+        let target = at
+            .checked_add(self.u32(at)? as usize)
+            .ok_or("offset overflow")?;
         if target > self.0.len() {
-            return Err(format!("offset at {at} points past the {}-byte buffer", self.0.len()));
+            return Err(format!(
+                "offset at {at} points past the {}-byte buffer",
+                self.0.len()
+            ));
         }
         Ok(target)
     }
@@ -96,7 +121,10 @@ impl<'a> Buf<'a> {
         let n = self.u32(v)? as usize;
         let start = v + 4;
         let bytes = n.checked_mul(elem).ok_or("vector size overflow")?;
-        if start.checked_add(bytes).is_none_or(|end| end > self.0.len()) {
+        if start
+            .checked_add(bytes)
+            .is_none_or(|end| end > self.0.len())
+        {
             return Err(format!(
                 "vector at {v} declares {n} elements of {elem} bytes, more than the {}-byte buffer holds",
                 self.0.len()
@@ -107,7 +135,8 @@ impl<'a> Buf<'a> {
 
     pub(crate) fn string(&self, at: usize) -> Result<&'a str, String> {
         let (start, n) = self.vector(at, 1)?;
-        std::str::from_utf8(&self.0[start..start + n]).map_err(|e| format!("string at {start}: {e}"))
+        std::str::from_utf8(&self.0[start..start + n])
+            .map_err(|e| format!("string at {start}: {e}"))
     }
 }
 
@@ -149,7 +178,11 @@ pub(crate) fn write_io_header(compression: i32, data_table_position: i64, info: 
 /// Size-prefixed EventPacket `{elements: [Event]}` with identifier `EVTS`;
 /// an Event is `{timestamp: i64, x: i16, y: i16, polarity: bool}`, 16 bytes.
 /// `events` yields `(t, x, y, on)`.
-pub(crate) fn write_event_packet(out: &mut Vec<u8>, n: usize, events: impl Iterator<Item = (i64, i16, i16, bool)>) {
+pub(crate) fn write_event_packet(
+    out: &mut Vec<u8>,
+    n: usize,
+    events: impl Iterator<Item = (i64, i16, i16, bool)>,
+) {
     out.clear();
     put_u32(out, (28 + 16 * n) as u32); // size prefix: total − 4
     put_u32(out, 16); // root table at buffer position 16 (absolute 20)
@@ -227,7 +260,9 @@ pub(crate) fn write_data_table(entries: &[PacketEntry]) -> Vec<u8> {
 pub(crate) fn read_data_table(buf: &[u8]) -> Result<Vec<PacketEntry>, String> {
     let fb = Buf(buf);
     let root = fb.root(Some(b"FTAB"))?;
-    let Some(at) = fb.field(root, 0)? else { return Ok(Vec::new()) };
+    let Some(at) = fb.field(root, 0)? else {
+        return Ok(Vec::new());
+    };
     let (start, n) = fb.vector(at, 4)?;
     let mut out = Vec::with_capacity(n.min(buf.len() / 4));
     for k in 0..n {
@@ -272,10 +307,20 @@ mod tests {
     #[test]
     fn data_table_round_trip() {
         let e: Vec<PacketEntry> = (0..5)
-            .map(|k| PacketEntry { byte_offset: 100 * k, stream_id: 0, size: 7 + k as i32, num_elements: k, t_start: -k, t_end: k * k })
+            .map(|k| PacketEntry {
+                byte_offset: 100 * k,
+                stream_id: 0,
+                size: 7 + k as i32,
+                num_elements: k,
+                t_start: -k,
+                t_end: k * k,
+            })
             .collect();
         let b = write_data_table(&e);
-        assert_eq!(u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize, b.len() - 4);
+        assert_eq!(
+            u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize,
+            b.len() - 4
+        );
         assert_eq!(read_data_table(&b[4..]).expect("read"), e);
         assert!(read_data_table(&b[4..b.len() - 3]).is_err());
     }

@@ -10,6 +10,7 @@
 mod decoder;
 mod encoder;
 mod flatbuf;
+mod lz4;
 mod xml;
 
 pub(crate) use decoder::open;

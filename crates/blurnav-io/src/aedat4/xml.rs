@@ -22,11 +22,18 @@ fn attr_value<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
 }
 
 fn unescape(s: &str) -> String {
-    s.replace("&lt;", "<").replace("&gt;", ">").replace("&quot;", "\"").replace("&apos;", "'").replace("&amp;", "&")
+    s.replace("&lt;", "<")
+        .replace("&gt;", ">")
+        .replace("&quot;", "\"")
+        .replace("&apos;", "'")
+        .replace("&amp;", "&")
 }
 
 pub(crate) fn escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
 }
 
 /// The streams under `outInfo`, by numeric node name.
@@ -64,7 +71,10 @@ pub(crate) fn streams(xml: &str) -> Vec<StreamInfo> {
                 let idx = match out.iter().position(|s| s.id == id) {
                     Some(i) => i,
                     None => {
-                        out.push(StreamInfo { id, ..StreamInfo::default() });
+                        out.push(StreamInfo {
+                            id,
+                            ..StreamInfo::default()
+                        });
                         out.len() - 1
                     }
                 };

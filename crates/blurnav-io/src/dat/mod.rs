@@ -19,18 +19,30 @@ pub(crate) fn open(src: Box<dyn Source>) -> FResult<(Metadata, Box<dyn Decoder>)
     let (fields, at) = read_percent_header(&mut chunks)?;
     while chunks.data().len() < 2 {
         if !chunks.refill()? {
-            return Err(Fault::byte(chunks.offset(), "file ends before the event type and size bytes"));
+            return Err(Fault::byte(
+                chunks.offset(),
+                "file ends before the event type and size bytes",
+            ));
         }
     }
     let (kind, size) = (chunks.data()[0], chunks.data()[1]);
     if size < 8 {
-        return Err(Fault::byte(at + 1, format!("event size {size} bytes is below the 8 a CD event needs")));
+        return Err(Fault::byte(
+            at + 1,
+            format!("event size {size} bytes is below the 8 a CD event needs"),
+        ));
     }
     chunks.consume(2);
     let mut meta = crate::evt::metadata_from_header(Format::Dat, fields);
     meta.header.push(("event_type".into(), kind.to_string()));
     meta.header.push(("event_size".into(), size.to_string()));
-    Ok((meta, Box::new(DatDecoder { chunks, size: usize::from(size) })))
+    Ok((
+        meta,
+        Box::new(DatDecoder {
+            chunks,
+            size: usize::from(size),
+        }),
+    ))
 }
 
 impl Decoder for DatDecoder {
@@ -46,7 +58,11 @@ impl Decoder for DatDecoder {
                 if !self.chunks.data().is_empty() {
                     return Err(Fault::byte(
                         self.chunks.offset(),
-                        format!("file ends {} bytes into a {}-byte event", self.chunks.data().len(), self.size),
+                        format!(
+                            "file ends {} bytes into a {}-byte event",
+                            self.chunks.data().len(),
+                            self.size
+                        ),
                     ));
                 }
                 return Ok(false);

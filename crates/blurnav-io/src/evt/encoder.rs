@@ -4,15 +4,18 @@ use std::io::Write;
 
 use blurnav_core::EventBuffer;
 
+use crate::Metadata;
 use crate::error::{FResult, Fault};
 use crate::meta::format_date_time;
 use crate::writer::{Encoder, Sink};
-use crate::Metadata;
 
 fn header(meta: &Metadata, evt: &str, fmt_name: &str) -> String {
     let mut h = String::new();
     if let Some(c) = &meta.camera {
-        h.push_str(&format!("% camera {}\n", c.replace(['\n', '\r'], " ").trim()));
+        h.push_str(&format!(
+            "% camera {}\n",
+            c.replace(['\n', '\r'], " ").trim()
+        ));
     }
     if let Some(s) = meta.start_time_us {
         h.push_str(&format!("% Date {}\n", format_date_time(s)));
@@ -41,13 +44,21 @@ pub(crate) struct Evt2Encoder {
 impl Evt2Encoder {
     pub(crate) fn new(mut sink: Box<dyn Sink>, meta: &Metadata) -> FResult<Self> {
         sink.write_all(header(meta, "2.0", "EVT2").as_bytes())?;
-        Ok(Evt2Encoder { sink, high: None, count: 0, buf: Vec::with_capacity(1 << 16) })
+        Ok(Evt2Encoder {
+            sink,
+            high: None,
+            count: 0,
+            buf: Vec::with_capacity(1 << 16),
+        })
     }
 }
 
 fn check_xy(index: u64, x: u16, y: u16) -> FResult<()> {
     if x >= 2048 || y >= 2048 {
-        return Err(Fault::event(index, format!("x = {x}, y = {y}: EVT coordinates must be < 2048")));
+        return Err(Fault::event(
+            index,
+            format!("x = {x}, y = {y}: EVT coordinates must be < 2048"),
+        ));
     }
     Ok(())
 }
@@ -59,11 +70,15 @@ impl Encoder for Evt2Encoder {
             let index = self.count + i as u64;
             check_xy(index, e.x, e.y)?;
             if !(0..1i64 << 34).contains(&e.t_us) {
-                return Err(Fault::event(index, format!("t = {} µs is outside EVT 2.0's 0..2^34", e.t_us)));
+                return Err(Fault::event(
+                    index,
+                    format!("t = {} µs is outside EVT 2.0's 0..2^34", e.t_us),
+                ));
             }
             let high = e.t_us >> 6;
             if self.high != Some(high) {
-                self.buf.extend_from_slice(&((0x8u32 << 28) | high as u32).to_le_bytes());
+                self.buf
+                    .extend_from_slice(&((0x8u32 << 28) | high as u32).to_le_bytes());
                 self.high = Some(high);
             }
             let w = (u32::from(e.on) << 28)
@@ -120,7 +135,8 @@ impl Evt3Encoder {
 
     #[inline]
     fn word(&mut self, kind: u16, payload: u16) {
-        self.buf.extend_from_slice(&((kind << 12) | (payload & 0x0fff)).to_le_bytes());
+        self.buf
+            .extend_from_slice(&((kind << 12) | (payload & 0x0fff)).to_le_bytes());
     }
 
     fn set_time(&mut self, t: i64) {
@@ -156,7 +172,10 @@ impl Encoder for Evt3Encoder {
             if e.t_us < 0 || e.t_us < self.last_t {
                 return Err(Fault::event(
                     index,
-                    format!("t = {} µs after {} µs: EVT 3.0 needs t ≥ 0 and time-sorted events", e.t_us, self.last_t),
+                    format!(
+                        "t = {} µs after {} µs: EVT 3.0 needs t ≥ 0 and time-sorted events",
+                        e.t_us, self.last_t
+                    ),
                 ));
             }
             self.last_t = e.t_us;
@@ -171,7 +190,12 @@ impl Encoder for Evt3Encoder {
             let mut last_x = e.x;
             while j < n && j - i < 64 {
                 let f = ev.get(j);
-                if f.t_us != e.t_us || f.y != e.y || f.on != e.on || f.x <= last_x || f.x >= e.x + 12 {
+                if f.t_us != e.t_us
+                    || f.y != e.y
+                    || f.on != e.on
+                    || f.x <= last_x
+                    || f.x >= e.x + 12
+                {
                     break;
                 }
                 mask |= 1 << (f.x - e.x);

@@ -7,7 +7,7 @@
 use blurnav_core::EventBuffer;
 
 use crate::error::{FResult, Fault};
-use crate::reader::{Chunks, Decoder};
+use crate::reader::{Chunks, Decoder, Fill};
 
 pub(crate) struct Evt2Decoder {
     chunks: Chunks,
@@ -16,7 +16,10 @@ pub(crate) struct Evt2Decoder {
 
 impl Evt2Decoder {
     pub(crate) fn new(chunks: Chunks) -> Self {
-        Evt2Decoder { chunks, time_high: None }
+        Evt2Decoder {
+            chunks,
+            time_high: None,
+        }
     }
 }
 
@@ -34,33 +37,33 @@ impl Decoder for Evt2Decoder {
                     let off = self.chunks.offset();
                     return Err(Fault::byte(
                         off,
-                        format!("file ends {} bytes into a 4-byte EVT 2.0 word", self.chunks.data().len()),
+                        format!(
+                            "file ends {} bytes into a 4-byte EVT 2.0 word",
+                            self.chunks.data().len()
+                        ),
                     ));
                 }
                 return Ok(false);
             }
             let room = target.saturating_sub(out.len()).max(1);
             let n = words.min(room);
-            out.t_us.reserve(n);
-            out.x.reserve(n);
-            out.y.reserve(n);
-            out.on.reserve(n);
+            let mut fill = Fill::new(out);
+            fill.ensure(n);
             let mut high = self.time_high;
             for w in data[..n * 4].chunks_exact(4) {
                 let w = u32::from_le_bytes([w[0], w[1], w[2], w[3]]);
                 match w >> 28 {
                     t @ (0x0 | 0x1) => {
                         if let Some(h) = high {
-                            out.t_us.push(h | i64::from((w >> 22) & 0x3f));
-                            out.x.push(((w >> 11) & 0x7ff) as u16);
-                            out.y.push((w & 0x7ff) as u16);
-                            out.on.push(t == 1);
+                            let t_us = h | i64::from((w >> 22) & 0x3f);
+                            fill.put(t_us, ((w >> 11) & 0x7ff) as u16, (w & 0x7ff) as u16, t == 1);
                         }
                     }
                     0x8 => high = Some(i64::from(w & 0x0fff_ffff) << 6),
                     _ => {}
                 }
             }
+            drop(fill);
             self.time_high = high;
             self.chunks.consume(n * 4);
             if out.len() >= target {

@@ -16,7 +16,11 @@ pub(crate) struct Evt21Decoder {
 
 impl Evt21Decoder {
     pub(crate) fn new(chunks: Chunks, legacy: bool) -> Self {
-        Evt21Decoder { chunks, legacy, time_high: None }
+        Evt21Decoder {
+            chunks,
+            legacy,
+            time_high: None,
+        }
     }
 }
 
@@ -33,7 +37,10 @@ impl Decoder for Evt21Decoder {
                 if !self.chunks.data().is_empty() {
                     return Err(Fault::byte(
                         self.chunks.offset(),
-                        format!("file ends {} bytes into an 8-byte EVT 2.1 word", self.chunks.data().len()),
+                        format!(
+                            "file ends {} bytes into an 8-byte EVT 2.1 word",
+                            self.chunks.data().len()
+                        ),
                     ));
                 }
                 return Ok(false);

@@ -18,7 +18,7 @@
 use blurnav_core::EventBuffer;
 
 use crate::error::{FResult, Fault};
-use crate::reader::{Chunks, Decoder};
+use crate::reader::{Chunks, Decoder, Fill};
 
 pub(crate) struct Evt3Decoder {
     chunks: Chunks,
@@ -49,12 +49,9 @@ impl Evt3Decoder {
 }
 
 #[inline]
-fn push(out: &mut EventBuffer, t: i64, x: u32, y: u16, on: bool) {
-    out.t_us.push(t);
+fn push(out: &mut Fill<'_>, t: i64, x: u32, y: u16, on: bool) {
     // x ≤ 2047 + 11 from an 11-bit base and a 12-bit mask: fits u16.
-    out.x.push(x as u16);
-    out.y.push(y);
-    out.on.push(on);
+    out.put(t, x as u16, y, on);
 }
 
 impl Decoder for Evt3Decoder {
@@ -77,15 +74,13 @@ impl Decoder for Evt3Decoder {
             }
             let room = target.saturating_sub(out.len()).max(1);
             let n = words.min(room);
-            out.t_us.reserve(n);
-            out.x.reserve(n);
-            out.y.reserve(n);
-            out.on.reserve(n);
+            let mut fill = Fill::new(out);
             let mut s_started = self.started;
             let (mut high12, mut base, mut time) = (self.high12, self.time_base, self.time);
             let (mut y, mut bx, mut pol) = (self.y, self.base_x, self.pol);
             for b in data[..n * 2].chunks_exact(2) {
                 let w = u16::from_le_bytes([b[0], b[1]]);
+                fill.ensure(12);
                 let payload = u32::from(w & 0x0fff);
                 let kind = w >> 12;
                 if !s_started {
@@ -100,7 +95,7 @@ impl Decoder for Evt3Decoder {
                 }
                 match kind {
                     0x0 => y = (payload & 0x7ff) as u16,
-                    0x2 => push(out, time, payload & 0x7ff, y, payload & 0x800 != 0),
+                    0x2 => push(&mut fill, time, payload & 0x7ff, y, payload & 0x800 != 0),
                     0x3 => {
                         bx = payload & 0x7ff;
                         pol = payload & 0x800 != 0;
@@ -110,7 +105,7 @@ impl Decoder for Evt3Decoder {
                         while m != 0 {
                             let i = m.trailing_zeros();
                             m &= m - 1;
-                            push(out, time, bx + i, y, pol);
+                            push(&mut fill, time, bx + i, y, pol);
                         }
                         bx = (bx + 12) & 0x7ff;
                     }
@@ -119,7 +114,7 @@ impl Decoder for Evt3Decoder {
                         while m != 0 {
                             let i = m.trailing_zeros();
                             m &= m - 1;
-                            push(out, time, bx + i, y, pol);
+                            push(&mut fill, time, bx + i, y, pol);
                         }
                         bx = (bx + 8) & 0x7ff;
                     }
@@ -127,8 +122,11 @@ impl Decoder for Evt3Decoder {
                     0x8 => {
                         if payload != high12 {
                             let overflows = base >> 24;
-                            let overflows =
-                                if payload + 2048 <= high12 { overflows + 1 } else { overflows };
+                            let overflows = if payload + 2048 <= high12 {
+                                overflows + 1
+                            } else {
+                                overflows
+                            };
                             high12 = payload;
                             base = (overflows << 24) | (i64::from(payload) << 12);
                             time = base;
@@ -137,6 +135,7 @@ impl Decoder for Evt3Decoder {
                     _ => {}
                 }
             }
+            drop(fill);
             self.started = s_started;
             (self.high12, self.time_base, self.time) = (high12, base, time);
             (self.y, self.base_x, self.pol) = (y, bx, pol);

@@ -22,7 +22,12 @@ struct Col {
 
 impl Col {
     fn from(f: &Field) -> Col {
-        Col { kind: f.kind, size: f.size, big: f.big_endian, offset: f.offset }
+        Col {
+            kind: f.kind,
+            size: f.size,
+            big: f.big_endian,
+            offset: f.offset,
+        }
     }
 
     /// The field as an integer (floats keep their value for `as_f64`).
@@ -42,7 +47,11 @@ impl Col {
                 i128::from(((u << shift) as i64) >> shift)
             }
             Kind::Float => {
-                let v = if self.size == 4 { f64::from(f32::from_bits(u as u32)) } else { f64::from_bits(u) };
+                let v = if self.size == 4 {
+                    f64::from(f32::from_bits(u as u32))
+                } else {
+                    f64::from_bits(u)
+                };
                 if !v.is_finite() || v.abs() > 9.0e18 {
                     return None;
                 }
@@ -61,7 +70,11 @@ impl Col {
             raw[..self.size].reverse();
         }
         let u = u64::from_le_bytes(raw);
-        Some(if self.size == 4 { f64::from(f32::from_bits(u as u32)) } else { f64::from_bits(u) })
+        Some(if self.size == 4 {
+            f64::from(f32::from_bits(u as u32))
+        } else {
+            f64::from_bits(u)
+        })
     }
 }
 
@@ -81,7 +94,10 @@ fn find<'a>(fields: &'a [Field], names: &[&str], role: &str) -> FResult<&'a Fiel
         .find(|f| names.contains(&f.name.to_ascii_lowercase().as_str()))
         .ok_or_else(|| {
             let have: Vec<&str> = fields.iter().map(|f| f.name.as_str()).collect();
-            Fault::byte(10, format!("no {role} field (one of {names:?}); fields are {have:?}"))
+            Fault::byte(
+                10,
+                format!("no {role} field (one of {names:?}); fields are {have:?}"),
+            )
         })
 }
 
@@ -96,30 +112,54 @@ pub(crate) fn open(mut src: Box<dyn Source>) -> FResult<(Metadata, Box<dyn Decod
         2 | 3 => {
             let mut more = [0u8; 2];
             read_exact(&mut src, &mut more, 10, "npy header length")?;
-            (u32::from_le_bytes([pre[8], pre[9], more[0], more[1]]) as usize, 12u64)
+            (
+                u32::from_le_bytes([pre[8], pre[9], more[0], more[1]]) as usize,
+                12u64,
+            )
         }
-        v => return Err(Fault::byte(6, format!("npy version {v}.{} is not 1, 2 or 3", pre[7]))),
+        v => {
+            return Err(Fault::byte(
+                6,
+                format!("npy version {v}.{} is not 1, 2 or 3", pre[7]),
+            ));
+        }
     };
     if hlen > MAX_HEADER_BYTES {
-        return Err(Fault::byte(8, format!("header length {hlen} exceeds {MAX_HEADER_BYTES} bytes")));
+        return Err(Fault::byte(
+            8,
+            format!("header length {hlen} exceeds {MAX_HEADER_BYTES} bytes"),
+        ));
     }
     let mut text = vec![0u8; hlen];
     read_exact(&mut src, &mut text, start, "npy header")?;
     let text = String::from_utf8_lossy(&text);
     let lit = header::parse(text.trim_end()).map_err(|r| Fault::byte(start, r))?;
     let hdr = header::interpret(&lit).map_err(|r| Fault::byte(start, r))?;
-    let t = find(&hdr.fields, &["t", "ts", "t_us", "timestamp", "time"], "time")?;
+    let t = find(
+        &hdr.fields,
+        &["t", "ts", "t_us", "timestamp", "time"],
+        "time",
+    )?;
     let x = find(&hdr.fields, &["x"], "x")?;
     let y = find(&hdr.fields, &["y"], "y")?;
     let p = find(&hdr.fields, &["p", "pol", "polarity", "on"], "polarity")?;
     for f in [t, x, y, p] {
         if f.kind == Kind::Void {
-            return Err(Fault::byte(start, format!("field {:?} has a raw-bytes dtype", f.name)));
+            return Err(Fault::byte(
+                start,
+                format!("field {:?} has a raw-bytes dtype", f.name),
+            ));
         }
     }
     let mut meta = Metadata::new(Format::Npy);
     meta.event_count = Some(hdr.count);
-    meta.header.push(("descr".into(), format!("{:?}", hdr.fields.iter().map(|f| &f.name).collect::<Vec<_>>())));
+    meta.header.push((
+        "descr".into(),
+        format!(
+            "{:?}",
+            hdr.fields.iter().map(|f| &f.name).collect::<Vec<_>>()
+        ),
+    ));
     let dec = NpyDecoder {
         chunks: Chunks::new(src, start + hlen as u64, &[]),
         record: hdr.record_bytes,
@@ -149,11 +189,16 @@ impl Decoder for NpyDecoder {
             if self.chunks.data().len() < self.record && !self.chunks.refill()? {
                 return Err(Fault::byte(
                     self.chunks.offset(),
-                    format!("file ends with {} of the declared records missing", self.remaining),
+                    format!(
+                        "file ends with {} of the declared records missing",
+                        self.remaining
+                    ),
                 ));
             }
             let data = self.chunks.data();
-            let n = (data.len() / self.record).min(left).min(self.remaining.min(usize::MAX as u64) as usize);
+            let n = (data.len() / self.record)
+                .min(left)
+                .min(self.remaining.min(usize::MAX as u64) as usize);
             let base = self.chunks.offset();
             for (i, rec) in data.chunks_exact(self.record).take(n).enumerate() {
                 let at = || base + (i * self.record) as u64;
@@ -161,16 +206,22 @@ impl Decoder for NpyDecoder {
                     let s = self.t.float(rec).unwrap_or(f64::NAN);
                     let us = (s * 1e6).round();
                     if !us.is_finite() || us.abs() > 9.0e18 {
-                        return Err(Fault::byte(at(), format!("time {s} s is not a finite timestamp")));
+                        return Err(Fault::byte(
+                            at(),
+                            format!("time {s} s is not a finite timestamp"),
+                        ));
                     }
                     us as i64
                 } else {
                     let v = self.t.int(rec).unwrap_or(i128::MAX);
-                    i64::try_from(v).map_err(|_| Fault::byte(at(), format!("time {v} does not fit i64 µs")))?
+                    i64::try_from(v)
+                        .map_err(|_| Fault::byte(at(), format!("time {v} does not fit i64 µs")))?
                 };
                 let coord = |c: &Col, name: &str| -> FResult<u16> {
                     let v = c.int(rec).unwrap_or(-1);
-                    u16::try_from(v).map_err(|_| Fault::byte(at(), format!("{name} = {v} is not a pixel index 0..=65535")))
+                    u16::try_from(v).map_err(|_| {
+                        Fault::byte(at(), format!("{name} = {v} is not a pixel index 0..=65535"))
+                    })
                 };
                 let x = coord(&self.x, "x")?;
                 let y = coord(&self.y, "y")?;

@@ -21,7 +21,10 @@ const RECORD: usize = 13;
 /// gives the same length (the count is patched in place on finish).
 fn header(count: u64) -> Vec<u8> {
     let dict = format!("{{'descr': {DESCR}, 'fortran_order': False, 'shape': ({count},), }}");
-    let widest = format!("{{'descr': {DESCR}, 'fortran_order': False, 'shape': ({},), }}", u64::MAX);
+    let widest = format!(
+        "{{'descr': {DESCR}, 'fortran_order': False, 'shape': ({},), }}",
+        u64::MAX
+    );
     let total = (10 + widest.len() + 1).div_ceil(64) * 64;
     let hlen = total - 10;
     let mut h = Vec::with_capacity(total);
@@ -36,7 +39,11 @@ fn header(count: u64) -> Vec<u8> {
 impl NpyEncoder {
     pub(crate) fn new(mut sink: Box<dyn Sink>) -> FResult<Self> {
         sink.write_all(&header(0))?;
-        Ok(NpyEncoder { sink, count: 0, buf: Vec::with_capacity(RECORD << 12) })
+        Ok(NpyEncoder {
+            sink,
+            count: 0,
+            buf: Vec::with_capacity(RECORD << 12),
+        })
     }
 }
 
@@ -47,7 +54,10 @@ impl Encoder for NpyEncoder {
             let (Ok(x), Ok(y)) = (i16::try_from(e.x), i16::try_from(e.y)) else {
                 return Err(Fault::event(
                     self.count + i as u64,
-                    format!("x = {}, y = {} exceed the i16 range of the npy layout", e.x, e.y),
+                    format!(
+                        "x = {}, y = {} exceed the i16 range of the npy layout",
+                        e.x, e.y
+                    ),
                 ));
             };
             self.buf.extend_from_slice(&x.to_le_bytes());

@@ -17,7 +17,10 @@ pub(crate) enum Lit {
 const MAX_DEPTH: usize = 8;
 
 pub(crate) fn parse(s: &str) -> Result<Lit, String> {
-    let mut p = Parser { s: s.as_bytes(), i: 0 };
+    let mut p = Parser {
+        s: s.as_bytes(),
+        i: 0,
+    };
     let v = p.value(0)?;
     p.ws();
     if p.i != p.s.len() {
@@ -172,7 +175,10 @@ pub(crate) fn parse_dtype(s: &str) -> Result<(Kind, usize, bool), String> {
         Some('V' | 'S') => Kind::Void,
         _ => return Err(format!("unsupported dtype {s:?}")),
     };
-    let size: usize = chars.as_str().parse().map_err(|_| format!("bad dtype size in {s:?}"))?;
+    let size: usize = chars
+        .as_str()
+        .parse()
+        .map_err(|_| format!("bad dtype size in {s:?}"))?;
     let ok = match kind {
         Kind::Int | Kind::Uint => matches!(size, 1 | 2 | 4 | 8),
         Kind::Float => matches!(size, 4 | 8),
@@ -194,9 +200,14 @@ pub(crate) struct Header {
 }
 
 pub(crate) fn interpret(dict: &Lit) -> Result<Header, String> {
-    let Lit::Dict(items) = dict else { return Err("header is not a dict".into()) };
+    let Lit::Dict(items) = dict else {
+        return Err("header is not a dict".into());
+    };
     let get = |key: &str| {
-        items.iter().find(|(k, _)| matches!(k, Lit::Str(s) if s == key)).map(|(_, v)| v)
+        items
+            .iter()
+            .find(|(k, _)| matches!(k, Lit::Str(s) if s == key))
+            .map(|(_, v)| v)
     };
     let descr = get("descr").ok_or("header has no 'descr'")?;
     let shape = get("shape").ok_or("header has no 'shape'")?;
@@ -208,14 +219,26 @@ pub(crate) fn interpret(dict: &Lit) -> Result<Header, String> {
     let mut fields = Vec::new();
     let mut offset = 0usize;
     for d in descr {
-        let Lit::Seq(parts) = d else { return Err(format!("bad 'descr' entry {d:?}")) };
+        let Lit::Seq(parts) = d else {
+            return Err(format!("bad 'descr' entry {d:?}"));
+        };
         match &parts[..] {
             [Lit::Str(name), Lit::Str(ty)] => {
                 let (kind, size, big_endian) = parse_dtype(ty)?;
-                fields.push(Field { name: name.clone(), kind, size, big_endian, offset });
+                fields.push(Field {
+                    name: name.clone(),
+                    kind,
+                    size,
+                    big_endian,
+                    offset,
+                });
                 offset = offset.checked_add(size).ok_or("record too large")?;
             }
-            _ => return Err(format!("unsupported 'descr' entry {d:?} (sub-arrays and nesting are not supported)")),
+            _ => {
+                return Err(format!(
+                    "unsupported 'descr' entry {d:?} (sub-arrays and nesting are not supported)"
+                ));
+            }
         }
     }
     if offset == 0 || offset > 1 << 20 {
@@ -228,7 +251,11 @@ pub(crate) fn interpret(dict: &Lit) -> Result<Header, String> {
         },
         _ => return Err(format!("bad shape {shape:?}")),
     };
-    Ok(Header { fields, record_bytes: offset, count })
+    Ok(Header {
+        fields,
+        record_bytes: offset,
+        count,
+    })
 }
 
 #[cfg(test)]

@@ -25,7 +25,14 @@ struct Columns {
 }
 
 /// RPG layout: `t[s] x y p`.
-const RPG: Columns = Columns { t: 0, x: 1, y: 2, p: 3, t_pow10: 6, count: 4 };
+const RPG: Columns = Columns {
+    t: 0,
+    x: 1,
+    y: 2,
+    p: 3,
+    t_pow10: 6,
+    count: 4,
+};
 
 struct TextDecoder {
     src: BufReader<Box<dyn Source>>,
@@ -48,7 +55,11 @@ pub(crate) fn open(format: Format, src: Box<dyn Source>) -> FResult<(Metadata, B
         line_no: 0,
         pending: false,
         cols: RPG,
-        sep: if format == Format::Csv { Some(b',') } else { None },
+        sep: if format == Format::Csv {
+            Some(b',')
+        } else {
+            None
+        },
         fields: Vec::with_capacity(8),
     };
     while dec.next_line()? {
@@ -119,7 +130,11 @@ fn csv_columns(header: &str) -> Result<Columns, String> {
                     "s" | "sec" | "seconds" => 6,
                     "ms" | "msec" | "millis" => 3,
                     "ns" | "nsec" | "nanos" => -3,
-                    u => return Err(format!("time column {raw:?}: unknown unit {u:?} (s, ms, us, ns)")),
+                    u => {
+                        return Err(format!(
+                            "time column {raw:?}: unknown unit {u:?} (s, ms, us, ns)"
+                        ));
+                    }
                 };
                 t = Some(i);
             }
@@ -130,9 +145,14 @@ fn csv_columns(header: &str) -> Result<Columns, String> {
         }
     }
     match (t, x, y, p) {
-        (Some(t), Some(x), Some(y), Some(p)) => {
-            Ok(Columns { t, x, y, p, t_pow10: pow, count: names.len() })
-        }
+        (Some(t), Some(x), Some(y), Some(p)) => Ok(Columns {
+            t,
+            x,
+            y,
+            p,
+            t_pow10: pow,
+            count: names.len(),
+        }),
         _ => Err(format!(
             "CSV header {header:?} must name a time column (t, ts, time, timestamp; optional unit), x, y and p"
         )),
@@ -156,7 +176,10 @@ impl TextDecoder {
         }
         self.line_no += 1;
         if n > MAX_LINE_BYTES {
-            return Err(Fault::line(self.line_no, format!("line longer than {MAX_LINE_BYTES} bytes")));
+            return Err(Fault::line(
+                self.line_no,
+                format!("line longer than {MAX_LINE_BYTES} bytes"),
+            ));
         }
         Ok(true)
     }
@@ -209,7 +232,11 @@ impl TextDecoder {
         if self.fields.len() != c.count {
             return Err(Fault::line(
                 self.line_no,
-                format!("expected {} fields, found {}: {trimmed:?}", c.count, self.fields.len()),
+                format!(
+                    "expected {} fields, found {}: {trimmed:?}",
+                    c.count,
+                    self.fields.len()
+                ),
             ));
         }
         let field = |i: usize| self.fields.get(i).map_or("", |&(a, b)| &l[a..b]);

@@ -32,7 +32,10 @@ impl TextEncoder {
         }
         if let Some(c) = &meta.camera {
             // One line: a newline in a name would end the comment.
-            head.push_str(&format!("# camera {}\n", c.replace(['\n', '\r'], " ").trim()));
+            head.push_str(&format!(
+                "# camera {}\n",
+                c.replace(['\n', '\r'], " ").trim()
+            ));
         }
         if let Some(s) = meta.start_time_us {
             head.push_str(&format!("# start_time_us {s}\n"));
@@ -41,7 +44,11 @@ impl TextEncoder {
             head.push_str("t_us,x,y,p\n");
         }
         sink.write_all(head.as_bytes())?;
-        Ok(TextEncoder { sink, csv, line: String::with_capacity(1 << 16) })
+        Ok(TextEncoder {
+            sink,
+            csv,
+            line: String::with_capacity(1 << 16),
+        })
     }
 }
 

@@ -31,7 +31,11 @@ pub(crate) fn parse_scaled(s: &str, pow10: i32) -> Option<i64> {
     if int_part.is_empty() && frac_part.is_empty() {
         return None;
     }
-    if !int_part.bytes().chain(frac_part.bytes()).all(|b| b.is_ascii_digit()) {
+    if !int_part
+        .bytes()
+        .chain(frac_part.bytes())
+        .all(|b| b.is_ascii_digit())
+    {
         return None;
     }
     // value = int.frac; shift the decimal point by pow10 places.
@@ -45,7 +49,9 @@ pub(crate) fn parse_scaled(s: &str, pow10: i32) -> Option<i64> {
             round_digit = b - b'0';
             break;
         }
-        mantissa = mantissa.checked_mul(10)?.checked_add(i128::from(b - b'0'))?;
+        mantissa = mantissa
+            .checked_mul(10)?
+            .checked_add(i128::from(b - b'0'))?;
         if mantissa > i128::from(i64::MAX) {
             return None;
         }
@@ -75,7 +81,11 @@ pub(crate) fn parse_polarity(s: &str) -> Option<bool> {
         "0" | "-1" => Some(false),
         t if t.eq_ignore_ascii_case("true") || t.eq_ignore_ascii_case("on") => Some(true),
         t if t.eq_ignore_ascii_case("false") || t.eq_ignore_ascii_case("off") => Some(false),
-        t => t.parse::<f64>().ok().filter(|v| v.is_finite()).map(|v| v > 0.0),
+        t => t
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .map(|v| v > 0.0),
     }
 }
 
@@ -117,7 +127,15 @@ mod tests {
         assert_eq!(parse_scaled("", 6), None);
         assert_eq!(parse_scaled("-", 6), None);
         assert_eq!(parse_scaled("99999999999999999999999", 6), None);
-        for t in [0i64, 1, -1, 999_999, 1_000_000, -1_234_567, 1_605_537_493_718_345] {
+        for t in [
+            0i64,
+            1,
+            -1,
+            999_999,
+            1_000_000,
+            -1_234_567,
+            1_605_537_493_718_345,
+        ] {
             let mut s = String::new();
             format_seconds(t, &mut s);
             assert_eq!(parse_scaled(&s, 6), Some(t), "{s}");

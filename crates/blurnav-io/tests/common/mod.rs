@@ -12,7 +12,10 @@ pub fn shared_data() -> Option<PathBuf> {
     if dir.join("expected.json").is_file() {
         Some(dir)
     } else {
-        eprintln!("skipping: {} is absent (a fresh clone has no ../shared)", dir.display());
+        eprintln!(
+            "skipping: {} is absent (a fresh clone has no ../shared)",
+            dir.display()
+        );
         None
     }
 }
@@ -49,7 +52,12 @@ pub fn synthetic(n: usize, w: u16, h: u16, seed: u64) -> EventBuffer {
                 break;
             }
             let xk = x.saturating_add(k as u16 * 2).min(w - 1);
-            out.push(Event { t_us: t, x: xk, y, on });
+            out.push(Event {
+                t_us: t,
+                x: xk,
+                y,
+                on,
+            });
         }
     }
     out

@@ -1,5 +1,6 @@
 //! Helpers shared by the renderer's integration tests.
-#![allow(dead_code)]
+#![allow(clippy::unwrap_used)] // tests: a panic is the failure report
+#![allow(dead_code)] // each test binary uses a subset
 
 use std::path::Path;
 
@@ -146,7 +147,11 @@ pub fn invert_width(w: f64, b: f64) -> f64 {
     let (mut lo, mut hi) = (0.0, 60.0);
     for _ in 0..50 {
         let mid = 0.5 * (lo + hi);
-        if model_width(mid, b) < w { lo = mid } else { hi = mid }
+        if model_width(mid, b) < w {
+            lo = mid
+        } else {
+            hi = mid
+        }
     }
     0.5 * (lo + hi)
 }
