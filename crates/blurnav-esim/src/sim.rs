@@ -220,6 +220,9 @@ struct Band {
     ready_us: Vec<i64>,
     /// Empty when noise is off.
     noise: Vec<NoisePixel>,
+    /// `noise[i].next_any_us`, kept apart so the per-pixel check reads 8
+    /// bytes instead of a 64-byte record.
+    noise_next_us: Vec<f64>,
     log_row: Vec<f32>,
     raw: Vec<RawEvent>,
     hist: Vec<u32>,
@@ -298,6 +301,9 @@ impl Band {
                 n.next_hot_us = f64::INFINITY;
             }
             n.next_any_us = n.next_shot_us.min(n.next_leak_us).min(n.next_hot_us);
+            if let Some(t) = self.noise_next_us.get_mut(i) {
+                *t = n.next_any_us;
+            }
         }
     }
 
@@ -371,10 +377,12 @@ impl Band {
         for (x, &l1) in log_row.iter().enumerate() {
             let i = r * w + x;
             self.noise_events.clear();
-            if let Some(n) = self.noise.get_mut(i)
-                && n.next_any_us <= t1_rel
+            if let Some(next) = self.noise_next_us.get_mut(i)
+                && *next <= t1_rel
+                && let Some(n) = self.noise.get_mut(i)
             {
                 gather_noise(n, (y * w + x) as u64, step, t1_rel, &mut self.noise_events);
+                *next = n.next_any_us;
             }
             let xy = x as u32 | ((y as u32) << 16);
             let ready = self.ready_us.get(i).copied().unwrap_or(i64::MIN);
@@ -777,6 +785,7 @@ impl EventSimulator {
                 } else {
                     Vec::new()
                 },
+                noise_next_us: vec![f64::INFINITY; noise.len()],
                 noise,
                 log_row: vec![0.0; width],
                 raw: Vec::new(),

@@ -10,9 +10,9 @@ use blurnav_viz::{
 };
 use serde::Serialize;
 
-use crate::method::{Method, Snapshot};
+use crate::method::{Method, Snapshot, map_source};
 use crate::plot::trajectory_png;
-use crate::trial::{Outcome, StepRecord, StepView, TrialSpec, run_trial};
+use crate::trial::{Outcome, StepRecord, StepView, TrialSpec, run_trial_with};
 use crate::{BlurnavConfig, EvalError};
 
 /// Triptychs written along the flight (at evenly spaced steps of the
@@ -135,6 +135,7 @@ pub fn run_demo(
     config.validate()?;
     let frames_dir = out_dir.join("frames");
     std::fs::create_dir_all(&frames_dir).map_err(|e| io_error(&frames_dir, e))?;
+    remove_old_frames(&frames_dir)?;
     progress(DemoProgress::Setup);
     let spec = TrialSpec::from_config(config)?;
 
@@ -154,22 +155,19 @@ pub fn run_demo(
             distance_to_goal_m: (gx - x).hypot(gy - y),
         });
         if r.step.is_multiple_of(every) && files.len() < 2 * DEMO_FRAME_COUNT {
-            let name = format!("frames/step_{:04}.png", r.step);
-            let path = out_dir.join(&name);
-            let image = triptych(&view.snapshot, r).ok_or_else(|| EvalError::NoPictures {
-                what: path.display().to_string(),
-                method: Method::Defocus.name().to_owned(),
-            })?;
-            save_png(&path, &image).map_err(|source| EvalError::Viz {
-                path: path.display().to_string(),
-                source,
-            })?;
-            files.push(name);
+            files.push(save_triptych(out_dir, &view.snapshot, r)?);
         }
         Ok(())
     };
-    let result = run_trial(config, Method::Defocus, &spec, &mut observer)?;
+    let mut source = map_source(config, Method::Defocus, spec.seed)?;
+    let result = run_trial_with(config, source.as_mut(), &spec, &mut observer)?;
     progress(DemoProgress::Writing);
+    // The last window too (where a collision happened, or the arrival).
+    if let Some(last) = result.records.last() {
+        if !last.step.is_multiple_of(every) {
+            files.push(save_triptych(out_dir, &source.snapshot(), last)?);
+        }
+    }
 
     let traj_path = out_dir.join("trajectory.png");
     trajectory_png(&spec, config.trial.goal_radius_m, &[&result], &traj_path)?;
@@ -225,6 +223,43 @@ pub fn run_demo(
     })?;
     std::fs::write(&json_path, json + "\n").map_err(|e| io_error(&json_path, e))?;
     Ok(summary)
+}
+
+/// Delete `step_*.png` left in `frames/` by an earlier run, so the folder
+/// holds this run's pictures only.
+fn remove_old_frames(frames_dir: &Path) -> Result<(), EvalError> {
+    let entries = std::fs::read_dir(frames_dir).map_err(|e| io_error(frames_dir, e))?;
+    for entry in entries {
+        let path = entry.map_err(|e| io_error(frames_dir, e))?.path();
+        let ours = path
+            .file_name()
+            .and_then(|n| n.to_str())
+            .is_some_and(|n| n.starts_with("step_") && n.ends_with(".png"));
+        if ours {
+            std::fs::remove_file(&path).map_err(|e| io_error(&path, e))?;
+        }
+    }
+    Ok(())
+}
+
+/// Save the triptych of `record` as `frames/step_NNNN.png`; returns the
+/// name relative to `out_dir`.
+fn save_triptych(
+    out_dir: &Path,
+    snapshot: &Snapshot<'_>,
+    record: &StepRecord,
+) -> Result<String, EvalError> {
+    let name = format!("frames/step_{:04}.png", record.step);
+    let path = out_dir.join(&name);
+    let image = triptych(snapshot, record).ok_or_else(|| EvalError::NoPictures {
+        what: path.display().to_string(),
+        method: Method::Defocus.name().to_owned(),
+    })?;
+    save_png(&path, &image).map_err(|source| EvalError::Viz {
+        path: path.display().to_string(),
+        source,
+    })?;
+    Ok(name)
 }
 
 /// rendered | event frame | sharpness with the target, side by side.

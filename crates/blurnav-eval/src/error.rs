@@ -61,6 +61,9 @@ pub enum EvalError {
     /// The flight model failed.
     #[error(transparent)]
     Nav(#[from] blurnav_nav::NavError),
+    /// A baseline's obstacle map failed (gt-depth, flow, onnx-depth).
+    #[error(transparent)]
+    Baseline(#[from] blurnav_baselines::BaselineError),
     /// Drawing or saving a picture failed.
     #[error("{path}: {source}")]
     Viz {

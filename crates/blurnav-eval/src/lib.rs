@@ -21,6 +21,7 @@
 //! # Ok::<(), blurnav_eval::EvalError>(())
 //! ```
 
+mod baseline;
 mod config;
 mod demo;
 mod error;
@@ -28,6 +29,7 @@ mod method;
 mod plot;
 mod trial;
 
+pub use baseline::{FlowSource, GtDepthSource};
 pub use config::{BlurnavConfig, TrialConfig};
 pub use demo::{
     DEMO_FRAME_COUNT, DemoProgress, DemoResult, DemoSummary, DemoTiming, percentile_sorted,

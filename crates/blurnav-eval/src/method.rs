@@ -184,9 +184,11 @@ pub fn map_source(
             config.camera.with_f_number(method.f_number(config)),
             seed,
         )?)),
-        Method::GtDepth | Method::Flow | Method::OnnxDepth => Err(EvalError::MethodUnavailable {
+        Method::GtDepth => Ok(Box::new(crate::baseline::GtDepthSource::new(config)?)),
+        Method::Flow => Ok(Box::new(crate::baseline::FlowSource::new(config)?)),
+        Method::OnnxDepth => Err(EvalError::MethodUnavailable {
             method: method.name().to_owned(),
-            reason: "not implemented yet (issue 7)".to_owned(),
+            reason: "no model: the onnx-depth map source needs a model file and is not wired into the closed loop yet".to_owned(),
         }),
     }
 }
@@ -318,15 +320,17 @@ mod tests {
     #[test]
     fn unavailable_methods_say_so() {
         let c = BlurnavConfig::default();
-        for m in [Method::GtDepth, Method::Flow, Method::OnnxDepth] {
+        for m in [Method::OnnxDepth] {
             match map_source(&c, m, 1) {
                 Err(EvalError::MethodUnavailable { method, .. }) => assert_eq!(method, m.name()),
                 Err(other) => panic!("{m}: {other}"),
                 Ok(_) => panic!("{m} should not be available yet"),
             }
         }
-        let s = map_source(&c, Method::EventsPinhole, 1).unwrap();
-        assert_eq!(s.method(), Method::EventsPinhole);
+        for m in [Method::EventsPinhole, Method::GtDepth, Method::Flow] {
+            let s = map_source(&c, m, 1).unwrap();
+            assert_eq!(s.method(), m);
+        }
     }
 
     #[test]

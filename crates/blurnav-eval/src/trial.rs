@@ -319,7 +319,8 @@ pub fn run_trial_with(
             })?;
             let setpoint = Setpoint {
                 velocity_world_mps: body_flu_to_world(cmd.velocity_body_mps, s.yaw_rad),
-                yaw_rad: Some(wrap_angle_rad(s.yaw_rad + cmd.target_yaw_rad)),
+                goal_yaw_rad: Some(to_goal.y.atan2(to_goal.x)),
+                target_yaw_rad: Some(wrap_angle_rad(s.yaw_rad + cmd.target_yaw_rad)),
                 hold_altitude_m: Some(flight.altitude_m),
             };
             // Fly exactly to the next window's start time.

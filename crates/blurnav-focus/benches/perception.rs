@@ -75,7 +75,7 @@ fn events_from_frame(frame: &Image<f32>) -> EventBuffer {
                 t_us: (h % 1000) as i64,
                 x: (idx % frame.width) as u16,
                 y: (idx / frame.width) as u16,
-                on: h % 2 == 0,
+                on: h.is_multiple_of(2),
             });
         }
     }

@@ -206,7 +206,8 @@ fn finite_or_zero(v: f64) -> f64 {
 /// No usable region (or an empty mask): `blocked`, the brake command.
 ///
 /// `t_us` and `events_in_window` are left 0: the caller knows them.
-/// Allocation-free once `state` has seen this mask width.
+/// Allocation-free once `state` has seen this mask width. Expects a
+/// validated `config` and `lens`; any values still give a finite command.
 pub fn command_from_obstacle_mask(
     mask: &Image<u8>,
     goal_yaw_rad: f64,
@@ -268,7 +269,8 @@ pub fn command_from_obstacle_mask(
     } else {
         choose_target(goal_yaw, config, state, zf)
     };
-    match target_yaw {
+    // A finite target whatever the configuration (NaN weights, zero lens).
+    match target_yaw.map(finite_or_zero) {
         Some(yaw) => {
             state.prev_target_yaw_rad = Some(yaw);
             Command {
@@ -386,15 +388,29 @@ fn choose_target(
     Some(w * aim + (1.0 - w) * centre)
 }
 
+/// `v` limited to `[-limit, limit]`; 0 when either is not a usable number
+/// (an unvalidated configuration must still give a finite command).
+fn limit(v: f64, limit: f64) -> f64 {
+    if v.is_finite() && limit.is_finite() && limit >= 0.0 {
+        v.clamp(-limit, limit)
+    } else {
+        0.0
+    }
+}
+
 fn velocity(config: &PerceptionConfig, yaw: f64, pitch: f64) -> [f64; 3] {
-    let v = config.forward_speed_mps;
-    let lat = config.max_lateral_speed_mps;
-    let vert = config.max_vertical_speed_mps;
+    let v = finite_or_zero(config.forward_speed_mps);
     let steer = |a: f64| a.clamp(-MAX_STEER_RAD, MAX_STEER_RAD).tan();
     [
         v,
-        (config.lateral_gain * v * steer(yaw)).clamp(-lat, lat),
-        (config.vertical_gain * v * steer(pitch)).clamp(-vert, vert),
+        limit(
+            config.lateral_gain * v * steer(yaw),
+            config.max_lateral_speed_mps,
+        ),
+        limit(
+            config.vertical_gain * v * steer(pitch),
+            config.max_vertical_speed_mps,
+        ),
     ]
 }
 
@@ -426,8 +442,8 @@ fn blocked_command(
         target_yaw_rad: side * half_fov,
         target_pitch_rad: 0.0,
         velocity_body_mps: [
-            config.blocked_forward_speed_mps,
-            side * config.blocked_lateral_speed_mps,
+            finite_or_zero(config.blocked_forward_speed_mps),
+            side * finite_or_zero(config.blocked_lateral_speed_mps),
             0.0,
         ],
         blocked: true,

@@ -86,6 +86,36 @@ fn all_blocked_gives_a_defined_brake() {
     let c = policy(&Image::new(0, 0, 0u8), 0.0, &config);
     assert!(c.blocked);
     assert_finite(&c);
+    // An unvalidated, nonsensical configuration and lens: still finite.
+    let nonsense = PerceptionConfig {
+        goal_weight: f64::NAN,
+        max_lateral_speed_mps: -1.0,
+        forward_speed_mps: f64::INFINITY,
+        robot_radius_m: f64::NAN,
+        ..Default::default()
+    };
+    let zero_lens = ThinLens {
+        focal_length_m: 0.0,
+        focus_distance_m: 0.0,
+        ..ThinLens::default()
+    };
+    for mask in [
+        band_mask(80, 60, &[(200.0, 300.0)]),
+        Image::new(80, 60, 0u8),
+        full.clone(),
+    ] {
+        for lens in [ThinLens::default(), zero_lens.clone()] {
+            let c = command_from_obstacle_mask(
+                &mask,
+                0.3,
+                0.0,
+                &lens,
+                &nonsense,
+                &mut PolicyState::new(),
+            );
+            assert_finite(&c);
+        }
+    }
     // Two trunks leaving only a gap narrower than the robot: blocked too.
     let c = policy(
         &band_mask(80, 60, &[(0.0, 250.0), (390.0, 640.0)]),

@@ -6,6 +6,16 @@
 //! CSV, NumPy `.npy`. The format is told by the content (magic bytes, the
 //! `%` header) with the extension as a hint.
 //!
+//! | format | read | write |
+//! |---|---|---|
+//! | AEDAT4: none, LZ4, LZ4-high, ZSTD, ZSTD-high; first event stream, other streams skipped; data table used for time windows | yes | yes (dv-processing 2.0.4 reads it back) |
+//! | AEDAT 2.0 (DVS128, DAVIS layouts), AEDAT 3.1 (polarity packets) | yes | — |
+//! | EVT 2.0, EVT 2.1 (both word orders), EVT 3.0; `%` headers with or without `% end` | yes | EVT 2.0, EVT 3.0 |
+//! | DAT (CD / Event2D) | yes | — |
+//! | text `t[s] x y p`, CSV with named columns and time unit | yes | yes |
+//! | npy structured arrays, any field order and dtype | yes | yes (Tonic's layout) |
+//! | HDF5 | not implemented: [`Format::Hdf5`] is detected, then refused | — |
+//!
 //! Every reader is a streaming state machine: [`open`] returns an
 //! [`EventReader`] whose [`next_batch`](EventReader::next_batch) refills the
 //! caller's [`EventBuffer`] (structure of arrays) so memory stays bounded on

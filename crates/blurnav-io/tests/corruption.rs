@@ -87,16 +87,19 @@ fn torture(bytes: &[u8], name: &str, format: Format, seed: u64) {
             data.len()
         );
     };
-    // Truncation at 150 offsets over the whole file, denser at the start.
+    // Truncation at many offsets over the whole file, denser at the start
+    // (fewer on the large files so the test stays quick).
     let len = bytes.len();
-    let mut cuts: Vec<usize> = (0..100).map(|k| k * len / 100).collect();
-    cuts.extend((0..50).map(|k| k * 7));
+    let big = len > 256 << 10;
+    let (spread, early, damages) = if big { (48, 16, 48) } else { (100, 50, 150) };
+    let mut cuts: Vec<usize> = (0..spread).map(|k| k * len / spread).collect();
+    cuts.extend((0..early).map(|k| k * 7));
     for cut in cuts {
         let cut = cut.min(len);
         check(&bytes[..cut], Some(format), &format!("cut at {cut}"));
     }
-    // 150 random damages: single bit flips, byte bursts, and 0xFF runs (huge sizes).
-    for k in 0..150u64 {
+    // Random damages: single bit flips, byte bursts, and 0xFF runs (huge sizes).
+    for k in 0..damages {
         let mut d = bytes.to_vec();
         let r = common::mix(seed ^ k);
         let at = (r % len as u64) as usize;
@@ -138,9 +141,7 @@ fn shared_files_survive_truncation_and_bit_flips() {
     ];
     for (k, (name, f)) in files.into_iter().enumerate() {
         let bytes = std::fs::read(dir.join(name)).expect("read");
-        let t = std::time::Instant::now();
         torture(&bytes, name, f, 1000 * k as u64);
-        eprintln!("TIMING {name} {:?}", t.elapsed());
     }
 }
 

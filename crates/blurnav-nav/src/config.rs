@@ -8,12 +8,21 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum YawMode {
+    /// Face the goal (the setpoint's `goal_yaw_rad`) and fly sideways to
+    /// avoid (a quadrotor is holonomic): the camera keeps the goal in view
+    /// and sees obstacles through translation only, whose image motion
+    /// grows with nearness, never through rotation, which moves far and
+    /// near alike.
+    Goal,
     /// Turn towards the direction of the horizontal velocity setpoint, so
-    /// the camera looks where the drone is going (the default).
+    /// the camera looks where the drone is going (turning helps dodging:
+    /// the forward speed then carries the robot sideways), but never more
+    /// than `max_yaw_from_goal_rad` away from the goal's heading, so the
+    /// goal stays in view and keeps pulling. The default.
     Velocity,
-    /// Turn towards the yaw the setpoint asks for (e.g. the perception's
-    /// `target_yaw_rad`); keeps the heading if the setpoint gives none.
-    Setpoint,
+    /// Turn towards the perception's target (the setpoint's
+    /// `target_yaw_rad`), within `max_yaw_from_goal_rad` of the goal.
+    Target,
     /// Never turn: keep the initial heading.
     Fixed,
 }
@@ -103,8 +112,15 @@ pub struct FlightConfig {
     pub altitude_gain_per_s: f64,
     /// Limit on the altitude-hold vertical speed, m/s. Default 1.0.
     pub max_vertical_speed_mps: f64,
-    /// Heading handling. Default `velocity`.
+    /// Heading handling: `velocity`, `goal`, `target` or `fixed`.
+    /// Default `velocity`.
     pub yaw_mode: YawMode,
+    /// In `velocity` and `target` modes, the heading stays within this
+    /// angle of the goal's heading, radians. Default 0.35 (20°, inside the
+    /// default camera's ±27° half field of view, so the goal stays in
+    /// sight: with the goal out of view the policy loses its pull and a
+    /// turned robot can drift into a low-texture wall it barely sees).
+    pub max_yaw_from_goal_rad: f64,
     /// Heading gain, 1/s: yaw rate `k·(yaw_desired − yaw)`. Default 4.0.
     pub yaw_gain_per_s: f64,
     /// Largest yaw rate, rad/s. Default 1.5.
@@ -126,6 +142,7 @@ impl Default for FlightConfig {
             altitude_gain_per_s: 2.0,
             max_vertical_speed_mps: 1.0,
             yaw_mode: YawMode::Velocity,
+            max_yaw_from_goal_rad: 0.35,
             yaw_gain_per_s: 4.0,
             max_yaw_rate_rad_s: 1.5,
         }
@@ -167,6 +184,7 @@ impl FlightConfig {
         check_positive("altitude_m", self.altitude_m)?;
         check_non_negative("altitude_gain_per_s", self.altitude_gain_per_s)?;
         check_positive("max_vertical_speed_mps", self.max_vertical_speed_mps)?;
+        check_non_negative("max_yaw_from_goal_rad", self.max_yaw_from_goal_rad)?;
         check_non_negative("yaw_gain_per_s", self.yaw_gain_per_s)?;
         check_positive("max_yaw_rate_rad_s", self.max_yaw_rate_rad_s)?;
         Ok(())
@@ -235,5 +253,6 @@ mod tests {
         assert!(err.to_string().contains("max_sped_mps"), "{err}");
         let c: FlightConfig = toml::from_str("yaw_mode = \"fixed\"").unwrap();
         assert_eq!(c.yaw_mode, YawMode::Fixed);
+        assert!(toml::from_str::<FlightConfig>("yaw_mode = \"sideways\"").is_err());
     }
 }

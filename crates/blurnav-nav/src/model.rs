@@ -11,8 +11,11 @@ pub struct Setpoint {
     /// Desired velocity in the world frame, m/s. Its `z` is ignored while
     /// altitude hold is on.
     pub velocity_world_mps: DVec3,
-    /// Desired heading, radians; used by [`YawMode::Setpoint`].
-    pub yaw_rad: Option<f64>,
+    /// Heading of the goal, radians; used by [`YawMode::Goal`].
+    pub goal_yaw_rad: Option<f64>,
+    /// Heading of the perception's target, radians; used by
+    /// [`YawMode::Target`].
+    pub target_yaw_rad: Option<f64>,
     /// Altitude to hold, metres; `None` flies `velocity_world_mps.z`.
     pub hold_altitude_m: Option<f64>,
 }
@@ -22,7 +25,8 @@ impl Setpoint {
     pub fn hover(altitude_m: f64) -> Self {
         Self {
             velocity_world_mps: DVec3::ZERO,
-            yaw_rad: None,
+            goal_yaw_rad: None,
+            target_yaw_rad: None,
             hold_altitude_m: Some(altitude_m),
         }
     }
@@ -272,11 +276,19 @@ impl Quadrotor {
         let s = &mut self.state;
         let desired = match c.yaw_mode {
             YawMode::Fixed => None,
-            YawMode::Setpoint => setpoint.yaw_rad,
+            YawMode::Goal => setpoint.goal_yaw_rad,
+            YawMode::Target => setpoint.target_yaw_rad,
             YawMode::Velocity => {
                 // Below a crawl the direction is noise: hold the heading.
                 (v_des.truncate().length() > 0.05).then(|| v_des.y.atan2(v_des.x))
             }
+        };
+        let desired = match (c.yaw_mode, desired, setpoint.goal_yaw_rad) {
+            (YawMode::Velocity | YawMode::Target, Some(d), Some(g)) if g.is_finite() => {
+                let m = c.max_yaw_from_goal_rad;
+                Some(g + wrap_angle_rad(d - g).clamp(-m, m))
+            }
+            _ => desired,
         };
         s.yaw_rate_rad_s = match desired {
             Some(d) if d.is_finite() => (c.yaw_gain_per_s * wrap_angle_rad(d - s.yaw_rad))
@@ -319,8 +331,7 @@ mod tests {
         let mut q = quad(&c);
         let sp = Setpoint {
             velocity_world_mps: DVec3::new(1.5, -0.5, 0.0),
-            yaw_rad: None,
-            hold_altitude_m: Some(1.0),
+            ..Setpoint::hover(1.0)
         };
         run(&mut q, &sp, 3.0);
         let v = q.state().velocity_mps;
@@ -343,7 +354,11 @@ mod tests {
 
     #[test]
     fn limits_are_respected() {
-        let c = FlightConfig::default();
+        let c = FlightConfig {
+            yaw_mode: YawMode::Velocity,
+            max_yaw_from_goal_rad: std::f64::consts::PI,
+            ..FlightConfig::default()
+        };
         let mut q = quad(&c);
         let sp = Setpoint {
             velocity_world_mps: DVec3::new(50.0, 30.0, 0.0),
@@ -405,6 +420,41 @@ mod tests {
             q.step_open_loop(DVec3::new(a, 0.0, 0.0)).unwrap();
         }
         assert!((q.state().velocity_mps.x - a / 0.5).abs() < 1e-6);
+    }
+
+    #[test]
+    fn yaw_modes_turn_towards_their_reference() {
+        let goal = 0.8;
+        let target = -0.6;
+        let sp = Setpoint {
+            velocity_world_mps: DVec3::new(0.0, 1.0, 0.0),
+            goal_yaw_rad: Some(goal),
+            target_yaw_rad: Some(target),
+            hold_altitude_m: Some(1.0),
+        };
+        for (mode, max_from_goal, want) in [
+            (YawMode::Goal, 0.0, goal),
+            (YawMode::Target, 2.0, target),
+            (YawMode::Velocity, 2.0, std::f64::consts::FRAC_PI_2),
+            (YawMode::Fixed, 0.0, 0.0),
+            // Held within 0.35 rad of the goal's heading.
+            (YawMode::Target, 0.35, goal - 0.35),
+            (YawMode::Velocity, 0.35, goal + 0.35),
+        ] {
+            let c = FlightConfig {
+                yaw_mode: mode,
+                max_yaw_from_goal_rad: max_from_goal,
+                ..FlightConfig::default()
+            };
+            let mut q = quad(&c);
+            run(&mut q, &sp, 4.0);
+            let yaw = q.state().yaw_rad;
+            assert!((yaw - want).abs() < 1e-3, "{mode:?}: {yaw} vs {want}");
+        }
+        // The turn is rate-limited: after 0.1 s at most 0.15 rad.
+        let mut q = quad(&FlightConfig::default());
+        run(&mut q, &sp, 0.1);
+        assert!(q.state().yaw_rad.abs() <= 0.15 + 1e-12);
     }
 
     #[test]

@@ -373,8 +373,8 @@ fn disc_occlusion(
                 let front = if z < zlim { 1.0f32 } else { 0.0 };
                 let behind = if z > zfar { 1.0f32 } else { 0.0 };
                 let same = 1.0 - front - behind;
-                let own = (r - d + 0.5).max(0.0).min(1.0) * a;
-                let within_p = (rp - d + 0.5).max(0.0).min(1.0);
+                let own = (r - d + 0.5).clamp(0.0, 1.0) * a;
+                let within_p = (rp - d + 0.5).clamp(0.0, 1.0);
                 let wf = own * front;
                 let ws = own * same;
                 let wb = within_p * behind;

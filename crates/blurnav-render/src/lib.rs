@@ -232,13 +232,16 @@ impl Renderer {
                 let lens = &self.lens;
                 let radius_map = &self.radius_map;
                 self.radius.reset(w, h, 0.0);
+                self.coc.reset(w, h, 0.0);
                 self.radius
                     .data
                     .par_iter_mut()
+                    .zip(self.coc.data.par_iter_mut())
                     .zip(out.depth_m.data.par_iter())
-                    .for_each(|(r, &z)| {
-                        let r0 = (0.5 * lens.coc_px(z as f64)).min(half_cap);
-                        *r = radius_map.map(r0);
+                    .for_each(|((r, c), &z)| {
+                        let coc = lens.coc_px(z as f64);
+                        *c = coc as f32;
+                        *r = radius_map.map((0.5 * coc).min(half_cap));
                     });
                 dof::gather(
                     &self.sharp,
@@ -257,13 +260,16 @@ impl Renderer {
                 self.exact(&view, &mut out.luminance);
             }
         }
-        let lens = &self.lens;
-        self.coc.reset(w, h, 0.0);
-        self.coc
-            .data
-            .par_iter_mut()
-            .zip(out.depth_m.data.par_iter())
-            .for_each(|(c, &z)| *c = lens.coc_px(z as f64) as f32);
+        if self.config.dof != DofMode::Fast {
+            // (Fast mode filled it alongside the gather radii.)
+            let lens = &self.lens;
+            self.coc.reset(w, h, 0.0);
+            self.coc
+                .data
+                .par_iter_mut()
+                .zip(out.depth_m.data.par_iter())
+                .for_each(|(c, &z)| *c = lens.coc_px(z as f64) as f32);
+        }
         Ok(())
     }
 

@@ -9,7 +9,6 @@
 //! prefilter that keeps a moving camera from seeing shimmer.
 
 use std::f64::consts::TAU;
-use std::io::BufReader;
 use std::path::Path;
 
 use blurnav_core::Image;
@@ -132,67 +131,28 @@ impl MipTexture {
         Self::from_base(base, tile_m)
     }
 
-    fn from_png(albedo: f64, path: &Path, tile_m: [f64; 2]) -> Result<Self, RenderError> {
-        let file = std::fs::File::open(path).map_err(|source| RenderError::TextureIo {
+    /// An image texture: PNG or JPEG (told apart by their magic bytes),
+    /// sRGB-decoded to linear luminance and scaled so its mean is `albedo`.
+    fn from_file(albedo: f64, path: &Path, tile_m: [f64; 2]) -> Result<Self, RenderError> {
+        let bytes = std::fs::read(path).map_err(|source| RenderError::TextureIo {
             path: path.to_path_buf(),
             source,
         })?;
-        let decode_err = |e: png::DecodingError| RenderError::TextureDecode {
+        let fail = |message: String| RenderError::TextureDecode {
             path: path.to_path_buf(),
-            message: e.to_string(),
+            message,
         };
-        let mut decoder = png::Decoder::new(BufReader::new(file));
-        decoder.set_transformations(png::Transformations::normalize_to_color8());
-        let mut reader = decoder.read_info().map_err(decode_err)?;
-        let size = reader
-            .output_buffer_size()
-            .ok_or_else(|| RenderError::TextureDecode {
-                path: path.to_path_buf(),
-                message: "image too large".into(),
-            })?;
-        let mut buf = vec![0u8; size];
-        let info = reader.next_frame(&mut buf).map_err(decode_err)?;
-        let (w, h) = (info.width as usize, info.height as usize);
-        let channels = match info.color_type {
-            png::ColorType::Grayscale => 1,
-            png::ColorType::GrayscaleAlpha => 2,
-            png::ColorType::Rgb => 3,
-            png::ColorType::Rgba => 4,
-            png::ColorType::Indexed => {
-                return Err(RenderError::TextureDecode {
-                    path: path.to_path_buf(),
-                    message: "indexed colour was not expanded".into(),
-                });
-            }
+        let (w, h, lin) = if bytes.starts_with(&[0xFF, 0xD8]) {
+            decode_jpeg(&bytes).map_err(fail)?
+        } else {
+            decode_png(&bytes).map_err(fail)?
         };
-        if w == 0 || h == 0 {
-            return Err(RenderError::TextureDecode {
-                path: path.to_path_buf(),
-                message: format!("empty image {w}×{h}"),
-            });
-        }
-        let srgb = |b: u8| {
-            let c = b as f64 / 255.0;
-            if c <= 0.04045 {
-                c / 12.92
-            } else {
-                ((c + 0.055) / 1.055).powf(2.4)
-            }
-        };
-        let mut lin = Vec::with_capacity(w * h);
-        for y in 0..h {
-            let row = &buf[y * info.line_size..y * info.line_size + w * channels];
-            for px in row.chunks_exact(channels) {
-                let l = match channels {
-                    1 | 2 => srgb(px[0]),
-                    _ => 0.2126 * srgb(px[0]) + 0.7152 * srgb(px[1]) + 0.0722 * srgb(px[2]),
-                };
-                lin.push(l);
-            }
+        if w == 0 || h == 0 || lin.len() != w * h {
+            return Err(fail(format!("empty or truncated image {w}×{h}")));
         }
         let mean = lin.iter().sum::<f64>() / lin.len() as f64;
         let k = if mean > 0.0 { albedo / mean } else { 0.0 };
-        let data = lin.iter().map(|v| ((v * k).min(1.0)) as f32).collect();
+        let data = lin.iter().map(|v| (v * k).min(1.0) as f32).collect();
         Ok(Self::from_base(
             Image {
                 width: w,
@@ -299,7 +259,7 @@ impl TextureCache {
                     seed,
                 } => MipTexture::procedural(m.albedo, *pattern, *tile_size_m, *contrast, *seed),
                 Texture::Image { path, tile_size_m } => {
-                    MipTexture::from_png(m.albedo, &scene.resolve_path(path), *tile_size_m)?
+                    MipTexture::from_file(m.albedo, &scene.resolve_path(path), *tile_size_m)?
                 }
             });
         }
@@ -307,6 +267,86 @@ impl TextureCache {
         self.key = Some((scene.materials.clone(), scene.base_dir.clone()));
         Ok(())
     }
+}
+
+/// sRGB-encoded byte to linear intensity.
+fn srgb(b: u8) -> f64 {
+    let c = b as f64 / 255.0;
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+fn luminance(r: u8, g: u8, b: u8) -> f64 {
+    0.2126 * srgb(r) + 0.7152 * srgb(g) + 0.0722 * srgb(b)
+}
+
+type Decoded = (usize, usize, Vec<f64>);
+
+fn decode_png(bytes: &[u8]) -> Result<Decoded, String> {
+    let mut decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    decoder.set_transformations(png::Transformations::normalize_to_color8());
+    let mut reader = decoder.read_info().map_err(|e| e.to_string())?;
+    let size = reader
+        .output_buffer_size()
+        .ok_or_else(|| "image too large".to_string())?;
+    let mut buf = vec![0u8; size];
+    let info = reader.next_frame(&mut buf).map_err(|e| e.to_string())?;
+    let (w, h) = (info.width as usize, info.height as usize);
+    let channels = match info.color_type {
+        png::ColorType::Grayscale => 1,
+        png::ColorType::GrayscaleAlpha => 2,
+        png::ColorType::Rgb => 3,
+        png::ColorType::Rgba => 4,
+        png::ColorType::Indexed => return Err("indexed colour was not expanded".into()),
+    };
+    let mut lin = Vec::with_capacity(w * h);
+    for y in 0..h {
+        let start = y * info.line_size;
+        let row = buf
+            .get(start..start + w * channels)
+            .ok_or_else(|| format!("row {y} is truncated"))?;
+        for px in row.chunks_exact(channels) {
+            lin.push(match px {
+                [l] | [l, _] => srgb(*l),
+                [r, g, b] | [r, g, b, _] => luminance(*r, *g, *b),
+                _ => 0.0,
+            });
+        }
+    }
+    Ok((w, h, lin))
+}
+
+fn decode_jpeg(bytes: &[u8]) -> Result<Decoded, String> {
+    let mut decoder = jpeg_decoder::Decoder::new(bytes);
+    let pixels = decoder.decode().map_err(|e| e.to_string())?;
+    let info = decoder
+        .info()
+        .ok_or_else(|| "no frame header".to_string())?;
+    let (w, h) = (info.width as usize, info.height as usize);
+    let lin = match info.pixel_format {
+        jpeg_decoder::PixelFormat::L8 => pixels.iter().map(|&l| srgb(l)).collect(),
+        jpeg_decoder::PixelFormat::L16 => pixels
+            .chunks_exact(2)
+            .map(|c| srgb((u16::from_be_bytes([c[0], c[1]]) >> 8) as u8))
+            .collect(),
+        jpeg_decoder::PixelFormat::RGB24 => pixels
+            .chunks_exact(3)
+            .map(|c| luminance(c[0], c[1], c[2]))
+            .collect(),
+        jpeg_decoder::PixelFormat::CMYK32 => pixels
+            .chunks_exact(4)
+            .map(|c| {
+                // Adobe-style inverted CMYK as the decoder returns it.
+                let k = c[3] as f64 / 255.0;
+                let ch = |v: u8| ((v as f64 / 255.0) * k * 255.0).round() as u8;
+                luminance(ch(c[0]), ch(c[1]), ch(c[2]))
+            })
+            .collect(),
+    };
+    Ok((w, h, lin))
 }
 
 /// SplitMix64-style counter hash: independent streams from (seed, a, b).

@@ -221,6 +221,73 @@ fn image_textures_are_used_and_cached() {
     assert!((p[5] - 0.4).abs() < 0.01 && p[90] < 0.01, "{:?}", &p[..]);
 }
 
+/// The smallest baseline JPEG: 8×8 grey, every pixel 128 (one DC code of
+/// category 0, then end-of-block), assembled by hand from the JPEG spec's
+/// segment layout (SOI, DQT, SOF0, two DHT, SOS, one byte of scan, EOI).
+fn tiny_grey_jpeg() -> Vec<u8> {
+    let mut j = vec![0xFF, 0xD8];
+    j.extend([0xFF, 0xDB, 0x00, 0x43, 0x00]);
+    j.extend([1u8; 64]);
+    j.extend([
+        0xFF, 0xC0, 0x00, 0x0B, 8, 0x00, 0x08, 0x00, 0x08, 1, 1, 0x11, 0,
+    ]);
+    for class in [0x00u8, 0x10] {
+        j.extend([0xFF, 0xC4, 0x00, 0x14, class, 1]);
+        j.extend([0u8; 15]);
+        j.push(0x00);
+    }
+    j.extend([0xFF, 0xDA, 0x00, 0x08, 1, 1, 0x00, 0, 63, 0]);
+    j.push(0b0011_1111); // DC category 0 ('0'), EOB ('0'), padding ones
+    j.extend([0xFF, 0xD9]);
+    j
+}
+
+#[test]
+fn jpeg_textures_decode_and_corrupt_ones_are_reported() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = dir.path().join("grey.jpg");
+    std::fs::write(&good, tiny_grey_jpeg()).unwrap();
+    let mut scene = Scene::empty_room(&ForestParams::default(), 0);
+    for m in &mut scene.materials {
+        *m = Material {
+            albedo: 0.5,
+            texture: Texture::Image {
+                path: good.clone(),
+                tile_size_m: [1.0, 1.0],
+            },
+        };
+    }
+    scene.lighting.sun_intensity = 0.0;
+    let pose = CameraPose::level(DVec3::new(2.0, 5.0, 1.0), 0.0);
+    let f = render(
+        &cropped_lens(16, 12, 22.0),
+        &config(DofMode::Pinhole, 1),
+        &scene,
+        &pose,
+    );
+    // A uniform image is mean-normalised to the albedo: 0.5 × ambient 0.4.
+    assert!(
+        f.luminance.data.iter().all(|l| (l - 0.2).abs() < 1e-4),
+        "{:?}",
+        f.luminance.data
+    );
+
+    let bad = dir.path().join("broken.jpg");
+    std::fs::write(&bad, [0xFF, 0xD8, 0xFF, 0xDB, 0x00]).unwrap();
+    for m in &mut scene.materials {
+        m.texture = Texture::Image {
+            path: bad.clone(),
+            tile_size_m: [1.0, 1.0],
+        };
+    }
+    let mut r = Renderer::new(&cropped_lens(16, 12, 22.0), &RenderConfig::default()).unwrap();
+    let err = r.render(&scene, &pose, &mut Frame::new(1, 1)).unwrap_err();
+    assert!(
+        matches!(err, RenderError::TextureDecode { .. }) && err.to_string().contains("broken.jpg"),
+        "{err}"
+    );
+}
+
 #[test]
 fn coc_map_follows_depth() {
     let scene = default_scene();

@@ -15,7 +15,7 @@
 //! A scene is saved as TOML ([`Scene::save`], [`Scene::load`]). Distances
 //! are metres, world `z` up. Materials are listed once and referenced by
 //! index. A texture is `uniform`, `procedural` (pattern `bark`, `ground` or
-//! `wall`, with tile size, contrast and seed) or `image` (a PNG path,
+//! `wall`, with tile size, contrast and seed) or `image` (a PNG or JPEG path,
 //! relative to the scene file, and the tile size it covers):
 //!
 //! ```

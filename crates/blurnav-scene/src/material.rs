@@ -107,9 +107,9 @@ pub enum Texture {
         /// Seed of the pattern.
         seed: u64,
     },
-    /// A PNG image (8/16-bit grey, grey+alpha, RGB or RGBA; sRGB-decoded to
-    /// linear luminance, mean-normalised so the material's albedo sets the
-    /// mean) repeated every `tile_size_m`.
+    /// A PNG (grey, grey+alpha, RGB, RGBA, palette) or baseline/progressive
+    /// JPEG image, sRGB-decoded to linear luminance and mean-normalised so
+    /// the material's albedo sets the mean, repeated every `tile_size_m`.
     Image {
         /// File path; a relative path is taken relative to the scene file.
         path: PathBuf,

@@ -335,6 +335,19 @@ impl Scene {
             ));
         }
         for (i, t) in self.trunks.iter().enumerate() {
+            // Fast path without building field names: renderers validate
+            // the scene every frame.
+            let ok = t
+                .center_xy_m
+                .iter()
+                .chain(&t.texture_offset_m)
+                .all(|v| v.is_finite())
+                && t.radius_m.is_finite()
+                && t.radius_m > 0.0
+                && t.material < n;
+            if ok {
+                continue;
+            }
             check_finite(&format!("trunks[{i}].center_xy_m[0]"), t.center_xy_m[0])?;
             check_finite(&format!("trunks[{i}].center_xy_m[1]"), t.center_xy_m[1])?;
             check_positive(&format!("trunks[{i}].radius_m"), t.radius_m)?;

@@ -63,21 +63,46 @@ fn event_frame_640x480(b: divan::Bencher) {
 
 #[divan::bench]
 fn gif_triptych_frame(b: divan::Bencher) {
+    let row = triptych();
+    b.bench_local(|| gif_frame_median_cut(black_box(&row)));
+}
+
+fn triptych() -> RgbImage {
     let img = sharpness();
     let mut a = RgbImage::default();
     apply_colormap_into(&img, Colormap::Inferno, None, &mut a);
-    let row = compose_row(&[
+    compose_row(&[
         Panel::new("events", a.clone()),
         Panel::new("sharpness", a.clone()),
         Panel::new("mask", a),
-    ]);
-    b.bench_local(|| {
-        let mut w = GifWriter::new(Vec::new(), row.width, row.height, 100)
-            .unwrap_or_else(|e| panic!("{e}"));
-        w.add_frame(black_box(&row))
-            .unwrap_or_else(|e| panic!("{e}"));
-        w.finish().map(|v| v.len()).unwrap_or(0)
-    });
+    ])
+}
+
+/// Baseline: the `gif` crate's NeuQuant quantiser at its recommended speed 10.
+fn gif_frame_neuquant(row: &RgbImage) -> usize {
+    let mut out = Vec::new();
+    {
+        let mut enc = match gif::Encoder::new(&mut out, row.width as u16, row.height as u16, &[]) {
+            Ok(e) => e,
+            Err(e) => panic!("{e}"),
+        };
+        let frame = gif::Frame::from_rgb_speed(row.width as u16, row.height as u16, &row.data, 10);
+        enc.write_frame(&frame).unwrap_or_else(|e| panic!("{e}"));
+    }
+    out.len()
+}
+
+fn gif_frame_median_cut(row: &RgbImage) -> usize {
+    let mut w =
+        GifWriter::new(Vec::new(), row.width, row.height, 100).unwrap_or_else(|e| panic!("{e}"));
+    w.add_frame(row).unwrap_or_else(|e| panic!("{e}"));
+    w.finish().map(|v| v.len()).unwrap_or(0)
+}
+
+#[divan::bench]
+fn gif_triptych_frame_neuquant_baseline(b: divan::Bencher) {
+    let row = triptych();
+    b.bench_local(|| gif_frame_neuquant(black_box(&row)));
 }
 
 fn median_ms(mut f: impl FnMut(), reps: usize) -> f64 {
@@ -107,5 +132,24 @@ fn main() {
     println!(
         "colormap 640×480: LUT {lut:.3} ms, per-pixel evaluation {base:.3} ms, speed-up ×{:.1}",
         base / lut
+    );
+    let row = triptych();
+    let mc = median_ms(
+        || {
+            black_box(gif_frame_median_cut(&row));
+        },
+        9,
+    );
+    let nq = median_ms(
+        || {
+            black_box(gif_frame_neuquant(&row));
+        },
+        9,
+    );
+    println!(
+        "GIF frame {}×{}: median cut {mc:.1} ms, NeuQuant speed 10 {nq:.1} ms, speed-up ×{:.1}",
+        row.width,
+        row.height,
+        nq / mc
     );
 }

@@ -15,6 +15,11 @@
 //! plotters with an embedded DejaVu Sans font, so text renders the same on
 //! every machine.
 //!
+//! [`window_triptych`] draws one perception window of a recording
+//! (events | sharpness | obstacles and target), as `blurnav sharpness`
+//! writes it. `cargo run --release -p blurnav-viz --example gallery -- DIR`
+//! writes one of every picture from synthetic data.
+//!
 //! The crate takes plain data (`blurnav_core::Image`, slices, small structs
 //! defined here), never simulator types.
 //!

@@ -60,10 +60,10 @@ fn read_hash_header(chunks: &mut Chunks, until_end_marker: bool) -> FResult<Vec<
             return Ok(lines);
         }
         let Some(nl) = data.iter().position(|&b| b == b'\n') else {
-            if data.len() >= 1 << 20 {
+            if data.len() >= 1 << 16 {
                 return Err(Fault::byte(
                     chunks.offset(),
-                    "header line longer than 1 MiB",
+                    "header line longer than 64 KiB (the read buffer is 256 KiB)",
                 ));
             }
             if chunks.refill()? {

@@ -87,3 +87,46 @@ impl Decoder for Evt21Decoder {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::{EventReader, Format};
+    use blurnav_core::EventBuffer;
+
+    fn file(legacy: bool, words: &[u64]) -> Vec<u8> {
+        let mut f = if legacy {
+            b"% evt 2.1\n% format EVT21;endianness=legacy;height=720;width=1280\n% end\n".to_vec()
+        } else {
+            b"% evt 2.1\n% format EVT21;height=720;width=1280\n% end\n".to_vec()
+        };
+        for &w in words {
+            if legacy {
+                f.extend_from_slice(&((w >> 32) as u32).to_le_bytes());
+                f.extend_from_slice(&(w as u32).to_le_bytes());
+            } else {
+                f.extend_from_slice(&w.to_le_bytes());
+            }
+        }
+        f
+    }
+
+    #[test]
+    fn masks_expand_to_events_in_both_word_orders() {
+        let high = (0x8u64 << 60) | (0x12345u64 << 32); // t >> 6 = 0x12345
+        let pos = (0x1u64 << 60) | (5u64 << 54) | (64u64 << 43) | (700u64 << 32) | 0b1001;
+        let neg = (0x0u64 << 60) | (63u64 << 54) | (1248u64 << 43) | (3u64 << 32) | (1 << 31);
+        let trig = 0xAu64 << 60;
+        for legacy in [false, true] {
+            let bytes = file(legacy, &[neg, high, pos, trig, neg]);
+            let mut r = EventReader::from_bytes(bytes, None, std::path::Path::new("t.raw")).expect("open");
+            assert_eq!(r.metadata().format, Format::Evt21);
+            assert_eq!(r.metadata().resolution(), Some((1280, 720)));
+            let mut b = EventBuffer::new();
+            r.read_to_end(&mut b).expect("read");
+            let t0 = 0x12345i64 << 6;
+            let got: Vec<_> = b.iter().map(|e| (e.t_us - t0, e.x, e.y, e.on)).collect();
+            // The first NEG word comes before any TIME_HIGH: dropped.
+            assert_eq!(got, vec![(5, 64, 700, true), (5, 67, 700, true), (63, 1279, 3, false)], "legacy {legacy}");
+        }
+    }
+}

@@ -119,18 +119,11 @@ impl Decoder for Evt3Decoder {
                         bx = (bx + 8) & 0x7ff;
                     }
                     0x6 => time = base | i64::from(payload),
-                    0x8 => {
-                        if payload != high12 {
-                            let overflows = base >> 24;
-                            let overflows = if payload + 2048 <= high12 {
-                                overflows + 1
-                            } else {
-                                overflows
-                            };
-                            high12 = payload;
-                            base = (overflows << 24) | (i64::from(payload) << 12);
-                            time = base;
-                        }
+                    0x8 if payload != high12 => {
+                        let overflows = (base >> 24) + i64::from(payload + 2048 <= high12);
+                        high12 = payload;
+                        base = (overflows << 24) | (i64::from(payload) << 12);
+                        time = base;
                     }
                     _ => {}
                 }

@@ -241,7 +241,8 @@ pub(crate) fn interpret(dict: &Lit) -> Result<Header, String> {
             }
         }
     }
-    if offset == 0 || offset > 1 << 20 {
+    // Records must fit the decoder's 256 KiB read buffer many times over.
+    if offset == 0 || offset > 1 << 16 {
         return Err(format!("record size {offset} bytes is out of range"));
     }
     let count = match shape {

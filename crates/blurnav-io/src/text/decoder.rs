@@ -118,7 +118,7 @@ fn csv_columns(header: &str) -> Result<Columns, String> {
     for (i, raw) in names.iter().enumerate() {
         let n = raw.trim_matches('"').to_ascii_lowercase();
         let n = n.replace("µs", "us").replace("μs", "us");
-        let split = n.find(|c: char| c == '_' || c == '[' || c == '(' || c == ' ');
+        let split = n.find(['_', '[', '(', ' ']);
         let (base, unit) = match split {
             Some(k) => (&n[..k], n[k..].trim_matches(|c: char| "_[]() ".contains(c))),
             None => (n.as_str(), ""),
@@ -268,5 +268,49 @@ impl Decoder for TextDecoder {
             self.parse_line(out)?;
         }
         Ok(true)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::{EventReader, Format};
+    use blurnav_core::{Event, EventBuffer};
+
+    fn read(text: &str, f: Option<Format>) -> Result<(crate::Metadata, EventBuffer), crate::IoError> {
+        let mut r = EventReader::from_bytes(text.as_bytes().to_vec(), f, std::path::Path::new("t.csv"))?;
+        let mut b = EventBuffer::new();
+        r.read_to_end(&mut b)?;
+        Ok((r.metadata().clone(), b))
+    }
+
+    #[test]
+    fn csv_columns_in_any_order_and_unit() {
+        let ev = Event { t_us: 1500, x: 3, y: 4, on: true };
+        for (csv, t_us) in [
+            ("x,y,polarity,timestamp_ns\n3,4,1,1500000\n", 1500),
+            ("t[s],x,y,p\n0.0015,3,4,1\n", 1500),
+            ("p, x, y, time (ms)\n1, 3, 4, 1.5\n", 1500),
+            ("# width 640\nts,x,y,on\n1500,3,4,true\n", 1500),
+        ] {
+            let (_, b) = read(csv, None).unwrap_or_else(|e| panic!("{csv}: {e}"));
+            assert_eq!(b.get(0), Event { t_us, ..ev }, "{csv}");
+        }
+        let err = read("a,b,c\n1,2,3\n", None).expect_err("no time column");
+        assert!(err.to_string().contains("t.csv: line 1"), "{err}");
+        let err = read("t_us,x,y,p\n1,2,3,1\n1,2,x,1\n", None).expect_err("bad y");
+        assert!(err.to_string().contains("t.csv: line 3"), "{err}");
+        let err = read("t_hours,x,y,p\n1,2,3,1\n", None).expect_err("unit");
+        assert!(err.to_string().contains("unknown unit"), "{err}");
+    }
+
+    #[test]
+    fn text_header_and_size_line() {
+        let (m, b) = read("# camera Cam A\n640 480\n0.5 1 2 -1\n\n1 3 4 1\n", Some(Format::Text)).expect("read");
+        assert_eq!(m.resolution(), Some((640, 480)));
+        assert_eq!(m.camera.as_deref(), Some("Cam A"));
+        assert_eq!(b.len(), 2);
+        assert_eq!(b.get(0), Event { t_us: 500_000, x: 1, y: 2, on: false });
+        let err = read("0.5 1 2\n", Some(Format::Text)).expect_err("3 fields");
+        assert!(err.to_string().contains("line 1: expected 4 fields"), "{err}");
     }
 }

@@ -1,0 +1,325 @@
+//! Reports of a benchmark run: `results.csv`, `summary.md` (Table 1),
+//! `summary.json`, and the figures.
+
+use std::fmt::Write as _;
+
+use blurnav_eval::{BlurnavConfig, Method, TrialSpec, top_view};
+use blurnav_viz::{BarChart, BarSeries, RgbImage, plot_bars, plot_top_view};
+use serde::Serialize;
+
+use crate::ExperimentError;
+use crate::bench::{BenchmarkRun, NotRun, TIMING_COLUMNS, TrialRow};
+use crate::metrics::{MethodSummary, StageSeconds, summarise, total_stages};
+use crate::trialset::{Density, TrialSetConfig};
+
+/// A published row of the paper's Table 1 (10 trials; GPU rows on an RTX
+/// 3090 Ti, the defocus row on an i7-10th-gen CPU).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PaperRow {
+    /// Method as named in the paper.
+    pub method: &'static str,
+    /// Success rate, %.
+    pub success_rate_pct: f64,
+    /// Path-length increase, %.
+    pub pli_pct: f64,
+    /// Run time per step, ms.
+    pub run_time_ms: f64,
+}
+
+/// The paper's Table 1, for reference only.
+pub const PAPER_TABLE_1: [PaperRow; 4] = [
+    PaperRow { method: "Depth Pro*", success_rate_pct: 90.0, pli_pct: 1.5, run_time_ms: 1001.12 },
+    PaperRow { method: "MiDaS-v2.1S*", success_rate_pct: 50.0, pli_pct: 2.5, run_time_ms: 350.125 },
+    PaperRow { method: "RAFT*", success_rate_pct: 80.0, pli_pct: 2.8, run_time_ms: 96.57 },
+    PaperRow { method: "defocus (paper)†", success_rate_pct: 70.0, pli_pct: 0.6, run_time_ms: 16.894 },
+];
+
+/// `results.csv`: a header and one row per trial × method. The columns
+/// named in [`TIMING_COLUMNS`] come last and hold wall-clock timing.
+pub fn results_csv(rows: &[TrialRow]) -> String {
+    let mut out = String::from(
+        "trial,forest,pair,density,method,success,outcome,collision_kind,path_length_m,\
+         straight_line_m,time_s,steps,events_per_step_mean,blocked_steps,",
+    );
+    out.push_str(&TIMING_COLUMNS.join(","));
+    out.push('\n');
+    for r in rows {
+        // Writing to a String cannot fail.
+        let _ = writeln!(
+            out,
+            "{},{},{},{},{},{},{},{},{:.6},{:.6},{:.6},{},{:.3},{},{:.3},{:.3},{:.6},{:.6},{:.6},{:.6}",
+            r.trial,
+            r.forest,
+            r.pair,
+            r.density,
+            r.method,
+            r.success,
+            r.outcome,
+            r.collision_kind,
+            r.path_length_m,
+            r.straight_line_m,
+            r.time_s,
+            r.steps,
+            r.events_per_step_mean,
+            r.blocked_steps,
+            r.perception_us_median,
+            r.perception_us_p99,
+            r.render_s,
+            r.emulate_s,
+            r.perceive_s,
+            r.control_s,
+        );
+    }
+    out
+}
+
+/// What was run, for the reports.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunDescription {
+    /// Trial set.
+    pub trial_set: TrialSetConfig,
+    /// Densities flown.
+    pub densities: Vec<Density>,
+    /// Camera resolution, pixels.
+    pub resolution_px: [u32; 2],
+    /// Forward speed, m/s.
+    pub forward_speed_mps: f64,
+    /// Time limit per trial, s.
+    pub time_limit_s: f64,
+    /// Robot radius, m.
+    pub robot_radius_m: f64,
+    /// Goal radius, m.
+    pub goal_radius_m: f64,
+    /// Control rate, Hz.
+    pub control_rate_hz: f64,
+    /// Event window, µs.
+    pub window_us: i64,
+    /// Rayon threads used.
+    pub threads: usize,
+}
+
+impl RunDescription {
+    /// The description of a run of `config` on `set` at `densities`.
+    pub fn new(
+        config: &BlurnavConfig,
+        set: &TrialSetConfig,
+        densities: &[Density],
+        threads: usize,
+    ) -> Self {
+        Self {
+            trial_set: set.clone(),
+            densities: densities.to_vec(),
+            resolution_px: [config.camera.width_px, config.camera.height_px],
+            forward_speed_mps: config.perception.forward_speed_mps,
+            time_limit_s: config.trial.time_limit_s,
+            robot_radius_m: config.perception.robot_radius_m,
+            goal_radius_m: config.trial.goal_radius_m,
+            control_rate_hz: config.trial.control_rate_hz,
+            window_us: config.perception.window_us,
+            threads,
+        }
+    }
+}
+
+/// `summary.json`: description, per-method summaries, methods not run,
+/// wall time and stage shares.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SummaryReport {
+    /// What was run.
+    pub run: RunDescription,
+    /// One entry per method × density.
+    pub methods: Vec<MethodSummary>,
+    /// Methods that did not run, with the reason.
+    pub not_run: Vec<NotRun>,
+    /// Wall-clock time of the run, s.
+    pub wall_s: f64,
+    /// Stage seconds over the run (summed over trials, so over threads).
+    pub stages: StageSeconds,
+    /// Stage shares, %: render, emulate, perceive, control.
+    pub stage_shares_pct: [f64; 4],
+    /// The paper's Table 1, for reference.
+    pub paper_table_1: Vec<PaperRow>,
+}
+
+impl SummaryReport {
+    /// Summarise `run`.
+    pub fn new(run: &BenchmarkRun, description: RunDescription) -> Self {
+        let stages = total_stages(run);
+        Self {
+            run: description,
+            methods: summarise(run),
+            not_run: run.not_run.clone(),
+            wall_s: run.wall_s,
+            stage_shares_pct: stages.shares_pct(),
+            stages,
+            paper_table_1: PAPER_TABLE_1.to_vec(),
+        }
+    }
+
+    /// As pretty JSON.
+    pub fn to_json(&self) -> Result<String, ExperimentError> {
+        serde_json::to_string_pretty(self).map_err(|e| ExperimentError::Json {
+            what: "summary.json",
+            message: e.to_string(),
+        })
+    }
+
+    /// `summary.md`: Table 1 per density with the paper's rows beside it.
+    pub fn to_markdown(&self) -> String {
+        let d = &self.run;
+        let mut s = String::from("# blurnav benchmark — Table 1\n\n");
+        let _ = writeln!(
+            s,
+            "{} trials per density over {} seeded forests (set seed {}), densities {}; \
+             {}×{} px, forward speed {} m/s, time limit {} s, robot radius {} m, goal radius {} m, \
+             control {} Hz, event window {} µs; {} thread(s).\n",
+            d.trial_set.trials,
+            d.trial_set.forests.min(d.trial_set.trials),
+            d.trial_set.seed,
+            d.densities
+                .iter()
+                .map(|x| format!("{x} ({} trunks/100 m²)", x.per_100m2()))
+                .collect::<Vec<_>>()
+                .join(", "),
+            d.resolution_px[0],
+            d.resolution_px[1],
+            d.forward_speed_mps,
+            d.time_limit_s,
+            d.robot_radius_m,
+            d.goal_radius_m,
+            d.control_rate_hz,
+            d.window_us,
+            d.threads
+        );
+        for density in &d.densities {
+            let _ = writeln!(s, "## {density}\n");
+            s.push_str(
+                "| method | SR % | PLI % (trials) | perception ms median | p99 | events/px per step | collisions | timeouts | time to goal s |\n\
+                 |---|---|---|---|---|---|---|---|---|\n",
+            );
+            for m in self.methods.iter().filter(|m| m.density == *density) {
+                let collisions = if m.collisions.is_empty() {
+                    "0".to_owned()
+                } else {
+                    m.collisions
+                        .iter()
+                        .map(|(k, v)| format!("{v} {k}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                };
+                let _ = writeln!(
+                    s,
+                    "| {} | {:.1} | {} | {:.3} | {:.3} | {:.0} | {} | {} | {} |",
+                    m.method,
+                    m.success_rate_pct,
+                    m.pli_pct
+                        .map_or("–".to_owned(), |p| format!("{p:.2} ({})", m.pli_trials)),
+                    m.perception_us_median * 1e-3,
+                    m.perception_us_p99 * 1e-3,
+                    m.events_per_step_mean,
+                    collisions,
+                    m.timeouts,
+                    m.time_to_goal_s_mean.map_or("–".to_owned(), |t| format!("{t:.1}")),
+                );
+            }
+            for n in &self.not_run {
+                let _ = writeln!(s, "| {} | not run: {} | | | | | | | |", n.method, n.reason);
+            }
+            s.push('\n');
+        }
+        s.push_str(
+            "PLI: mean of (L − L_gt)/L_gt over trials where both the method and gt-depth \
+             reached the goal. Perception: in-process wall clock of the map + policy step \
+             only (rendering and emulation excluded). Events/px: events in the 1 ms window \
+             for event methods, pixels of the frame for frame methods.\n\n",
+        );
+        s.push_str("### The paper's Table 1 (paper, for reference; 10 trials, * RTX 3090 Ti GPU, † i7-10th-gen CPU)\n\n");
+        s.push_str("| method (paper, for reference) | SR % | PLI % | run time ms |\n|---|---|---|---|\n");
+        for p in &self.paper_table_1 {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} |",
+                p.method, p.success_rate_pct, p.pli_pct, p.run_time_ms
+            );
+        }
+        let [r, e, p, c] = self.stage_shares_pct;
+        let _ = writeln!(
+            s,
+            "\nWall time {:.1} s. Stage shares of the timed work: render {r:.1} %, emulate {e:.1} %, \
+             perceive {p:.1} %, control {c:.1} %.",
+            self.wall_s
+        );
+        s
+    }
+}
+
+/// Fig. 3: all methods' paths of one trial in one top view.
+pub fn trajectories_figure(
+    spec: &TrialSpec,
+    goal_radius_m: f64,
+    run: &BenchmarkRun,
+) -> Result<RgbImage, ExperimentError> {
+    let results: Vec<_> = run.first_trial.iter().collect();
+    let view = top_view(spec, goal_radius_m, &results);
+    plot_top_view(&view, 1400, 700).map_err(|source| ExperimentError::Viz {
+        figure: "trajectories.png".to_owned(),
+        source,
+    })
+}
+
+/// Success rate by density, one bar per method.
+pub fn sr_by_density_figure(report: &SummaryReport) -> Result<RgbImage, ExperimentError> {
+    let mut methods: Vec<Method> = Vec::new();
+    for m in &report.methods {
+        if !methods.contains(&m.method) {
+            methods.push(m.method);
+        }
+    }
+    let chart = BarChart {
+        title: "Success rate by trunk density".to_owned(),
+        x_label: "trunk density (per 100 m²)".to_owned(),
+        y_label: "success rate (%)".to_owned(),
+        categories: report
+            .run
+            .densities
+            .iter()
+            .map(|d| format!("{d} ({})", d.per_100m2()))
+            .collect(),
+        series: methods
+            .iter()
+            .map(|&m| BarSeries {
+                label: m.to_string(),
+                values: report
+                    .run
+                    .densities
+                    .iter()
+                    .map(|&d| {
+                        report
+                            .methods
+                            .iter()
+                            .find(|s| s.method == m && s.density == d)
+                            .map_or(f64::NAN, |s| s.success_rate_pct)
+                    })
+                    .collect(),
+            })
+            .collect(),
+        y_max: Some(100.0),
+    };
+    plot_bars(&chart, 900, 500).map_err(|source| ExperimentError::Viz {
+        figure: "sr_by_density.png".to_owned(),
+        source,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_has_one_line_per_row_and_timing_last() {
+        let csv = results_csv(&[]);
+        let header = csv.lines().next().unwrap();
+        assert!(header.ends_with(&TIMING_COLUMNS.join(",")), "{header}");
+        assert_eq!(csv.lines().count(), 1);
+    }
+}

@@ -1,0 +1,51 @@
+//! Decoding a generated 1 GB AEDAT4 file keeps peak RSS under 100 MB.
+//! Ignored by default (it writes 1 GB to the temp dir and takes a while):
+//! `cargo test -p blurnav-io --release --test peak_rss -- --ignored --nocapture`.
+
+use blurnav_core::{Event, EventBuffer};
+use blurnav_io::{Aedat4Compression, Format, Metadata};
+
+/// Peak resident set size of this process, from /proc (Linux only).
+fn peak_rss_bytes() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+#[test]
+#[ignore = "writes and decodes a 1 GB file"]
+fn decoding_a_1_gb_aedat4_file_stays_under_100_mb() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("big.aedat4");
+    // Uncompressed packets: 16 bytes per event, so 1 GB is ~67 M events.
+    let meta = Metadata::new(Format::Aedat4).with_resolution(640, 480);
+    let mut w = blurnav_io::create_aedat4_writer(&path, &meta, Aedat4Compression::None).expect("create");
+    let mut batch = EventBuffer::with_capacity(1 << 16);
+    let mut t = 0i64;
+    let mut written = 0u64;
+    while written < (1 << 30) / 16 {
+        batch.clear();
+        for i in 0..(1 << 16) {
+            t += 1;
+            batch.push(Event { t_us: t, x: (i % 640) as u16, y: (i / 640 % 480) as u16, on: i % 2 == 0 });
+        }
+        w.write_batch(&batch).expect("write");
+        written += batch.len() as u64;
+    }
+    w.finish().expect("finish");
+    let size = std::fs::metadata(&path).expect("stat").len();
+    assert!(size >= 1 << 30, "{size}");
+    let mut r = blurnav_io::open(&path, None).expect("open");
+    let mut n = 0u64;
+    while r.next_batch(&mut batch).expect("decode") {
+        n += batch.len() as u64;
+    }
+    assert_eq!(n, written);
+    let Some(peak) = peak_rss_bytes() else {
+        eprintln!("no /proc/self/status: peak RSS not measured");
+        return;
+    };
+    println!("file {size} bytes, {n} events, peak RSS {:.1} MB", peak as f64 / 1e6);
+    assert!(peak < 100_000_000, "peak RSS {peak} bytes");
+}

@@ -1,0 +1,38 @@
+//! Every saved fuzz input (`tests/regressions/*`, see its README) decodes
+//! with every decoder to events or an error naming a position, never a panic.
+
+use std::path::{Path, PathBuf};
+
+use blurnav_core::EventBuffer;
+use blurnav_io::{ALL_FORMATS, EventReader, Format};
+
+#[test]
+fn saved_fuzz_inputs_never_panic() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/regressions");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("tests/regressions exists")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_none_or(|e| e != "md"))
+        .collect();
+    files.sort();
+    for f in &files {
+        let bytes = std::fs::read(f).expect("read");
+        for format in ALL_FORMATS.into_iter().filter(|&f| f != Format::Hdf5) {
+            let name = Path::new("regression.input");
+            let Ok(mut r) = EventReader::from_bytes(bytes.clone(), Some(format), name) else { continue };
+            let mut b = EventBuffer::new();
+            loop {
+                match r.next_batch(&mut b) {
+                    Ok(true) => {}
+                    Ok(false) => break,
+                    Err(e) => {
+                        let m = e.to_string();
+                        assert!(m.contains("byte ") || m.contains("line "), "{}: {format}: {m}", f.display());
+                        break;
+                    }
+                }
+            }
+        }
+    }
+    println!("{} saved inputs checked", files.len());
+}
