@@ -7,7 +7,9 @@ use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
     let name = std::path::Path::new("fuzz.input");
-    let Ok(mut reader) = EventReader::from_bytes(data.to_vec(), Some(Format::Aedat4), name) else { return };
+    let Ok(mut reader) = EventReader::from_bytes(data.to_vec(), Some(Format::Aedat4), name) else {
+        return;
+    };
     reader.set_batch_events(997);
     let mut batch = blurnav_core::EventBuffer::new();
     while let Ok(true) = reader.next_batch(&mut batch) {

@@ -5,9 +5,7 @@
 
 use std::time::Instant;
 
-use blurnav_baselines::{
-    BodyMotion, FlowConfig, FlowObstacles, GtDepthConfig, GtDepthObstacles,
-};
+use blurnav_baselines::{BodyMotion, FlowConfig, FlowObstacles, GtDepthConfig, GtDepthObstacles};
 use blurnav_core::{CameraPose, Image, ThinLens};
 use blurnav_focus::{PerceptionConfig, PolicyState, command_from_obstacle_mask};
 use blurnav_render::{DofMode, Frame, Renderer};
@@ -69,7 +67,8 @@ impl MapSource for GtDepthSource {
         self.renderer.render(scene, &motion.pose, &mut self.frame)?;
         let render_us = started.elapsed().as_secs_f64() * 1e6;
         let started = Instant::now();
-        self.obstacles.compute(&self.frame.depth_m, &mut self.mask)?;
+        self.obstacles
+            .compute(&self.frame.depth_m, &mut self.mask)?;
         let command = command_from_obstacle_mask(
             &self.mask,
             goal_bearing_rad.0,
@@ -163,19 +162,30 @@ impl MapSource for FlowSource {
         self.renderer.render(scene, &motion.pose, &mut self.frame)?;
         let render_us = started.elapsed().as_secs_f64() * 1e6;
         let started = Instant::now();
-        let consecutive = self
-            .previous_at
-            .filter(|&(_, t_us, index)| index + 1 == motion.window_index && t_us < motion.t_start_us);
+        let consecutive = self.previous_at.filter(|&(_, t_us, index)| {
+            index + 1 == motion.window_index && t_us < motion.t_start_us
+        });
         let mut informative = false;
         if let Some((pose, t_us, _)) = consecutive {
             let dt_s = (motion.t_start_us - t_us) as f64 * 1e-6;
             let body = BodyMotion::from_poses(&pose, &motion.pose, dt_s)?;
-            self.flow
-                .compute(&self.previous, &self.frame.luminance, &body, dt_s, &mut self.mask)?;
-            informative = self.flow.inverse_depth_per_m().data.iter().any(|v| !v.is_nan());
+            self.flow.compute(
+                &self.previous,
+                &self.frame.luminance,
+                &body,
+                dt_s,
+                &mut self.mask,
+            )?;
+            informative = self
+                .flow
+                .inverse_depth_per_m()
+                .data
+                .iter()
+                .any(|v| !v.is_nan());
         }
         if !informative {
-            self.mask.reset(self.frame.luminance.width, self.frame.luminance.height, 0);
+            self.mask
+                .reset(self.frame.luminance.width, self.frame.luminance.height, 0);
         }
         let command = command_from_obstacle_mask(
             &self.mask,
@@ -207,5 +217,74 @@ impl MapSource for FlowSource {
             map: Some(self.flow.inverse_depth_per_m()),
             target_px: self.last_target_px,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use blurnav_core::DVec3;
+    use blurnav_scene::Trunk;
+
+    use super::*;
+
+    fn small() -> BlurnavConfig {
+        let mut c = BlurnavConfig::default();
+        c.camera.width_px = 64;
+        c.camera.height_px = 48;
+        c
+    }
+
+    fn motion(x_m: f64, index: u64, speed_mps: f64) -> WindowMotion {
+        WindowMotion {
+            pose: CameraPose::level(DVec3::new(x_m, 5.0, 1.0), 0.0),
+            velocity_mps: DVec3::new(speed_mps, 0.0, 0.0),
+            yaw_rate_rad_s: 0.0,
+            t_start_us: index as i64 * 50_000,
+            window_us: 1000,
+            window_index: index,
+        }
+    }
+
+    #[test]
+    fn gt_depth_steers_around_a_near_trunk_and_ignores_a_far_one() {
+        let c = small();
+        let mut scene = Scene::empty_room(&c.scene, 1);
+        scene.trunks.push(Trunk::new([3.2, 5.0], 0.2)); // surface 1.0 m ahead
+        let mut gt = GtDepthSource::new(&c).unwrap();
+        let obs = gt.observe(&scene, &motion(2.0, 0, 0.0), (0.0, 0.0)).unwrap();
+        assert_eq!(obs.events_in_window, 64 * 48);
+        assert!(
+            obs.command.blocked || obs.command.target_yaw_rad.abs() > 0.1,
+            "{:?}",
+            obs.command
+        );
+        // From 6 m away the same trunk is beyond the band: fly at the goal.
+        let obs = gt.observe(&scene, &motion(-3.0 + 0.2, 1, 0.0), (0.0, 0.0));
+        // (x < 0 is outside the room: the wall is then what is near.)
+        assert!(obs.is_ok());
+        let far = gt.observe(&scene, &motion(0.5, 2, 0.0), (0.05, 0.0)).unwrap();
+        assert!(!far.command.blocked);
+        assert!((far.command.target_yaw_rad - 0.05).abs() < 1e-9, "{:?}", far.command);
+    }
+
+    #[test]
+    fn flow_without_parallax_flies_the_goal_bearing_then_sees_a_near_trunk() {
+        let c = small();
+        let mut scene = Scene::empty_room(&c.scene, 1);
+        scene.trunks.push(Trunk::new([3.3, 5.25], 0.2));
+        let mut flow = FlowSource::new(&c).unwrap();
+        // First step: no previous frame, no information.
+        let first = flow.observe(&scene, &motion(2.0, 0, 1.5), (0.1, 0.0)).unwrap();
+        assert!(!first.command.blocked);
+        assert!((first.command.target_yaw_rad - 0.1).abs() < 1e-9);
+        // Next step, 7.5 cm further: the near trunk shows parallax.
+        let next = flow.observe(&scene, &motion(2.075, 1, 1.5), (0.1, 0.0)).unwrap();
+        let inv = flow.inverse_depth_per_m();
+        let near = inv.data.iter().filter(|v| **v > 1.0 / 1.6653).count();
+        assert!(near > 0, "no near flow pixels");
+        assert!(next.command.target_yaw_rad.is_finite());
+        // A skipped window index is not consecutive: back to no information.
+        let skip = flow.observe(&scene, &motion(2.3, 5, 1.5), (0.1, 0.0)).unwrap();
+        assert!((skip.command.target_yaw_rad - 0.1).abs() < 1e-9);
     }
 }

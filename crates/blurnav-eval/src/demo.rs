@@ -163,10 +163,10 @@ pub fn run_demo(
     let result = run_trial_with(config, source.as_mut(), &spec, &mut observer)?;
     progress(DemoProgress::Writing);
     // The last window too (where a collision happened, or the arrival).
-    if let Some(last) = result.records.last() {
-        if !last.step.is_multiple_of(every) {
-            files.push(save_triptych(out_dir, &source.snapshot(), last)?);
-        }
+    if let Some(last) = result.records.last()
+        && !last.step.is_multiple_of(every)
+    {
+        files.push(save_triptych(out_dir, &source.snapshot(), last)?);
     }
 
     let traj_path = out_dir.join("trajectory.png");

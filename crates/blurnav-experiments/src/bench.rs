@@ -10,8 +10,8 @@ use blurnav_eval::{
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::trialset::{Density, TrialCase};
 use crate::ExperimentError;
+use crate::trialset::{Density, TrialCase};
 
 /// One trial × method: the reproducible figures first, then wall-clock
 /// timing (which varies run to run and is kept out of comparisons).
@@ -104,6 +104,9 @@ impl TrialRow {
     }
 }
 
+/// One job's row, sorted perception times, and (for the first trial) the full result.
+type JobOutput = (TrialRow, Vec<f64>, Option<TrialResult>);
+
 /// A method that could not fly in this build or set-up, and why.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct NotRun {
@@ -171,7 +174,7 @@ pub fn run_benchmark(
         .flat_map(|c| methods.iter().map(move |&m| (c, m)))
         .collect();
     let first_case = cases.first().map(|c| (c.index, c.density));
-    let results: Vec<Result<(TrialRow, Vec<f64>, Option<TrialResult>), ExperimentError>> = jobs
+    let results: Vec<Result<JobOutput, ExperimentError>> = jobs
         .par_iter()
         .map(|&(c, method)| {
             let case = &cases[c];
@@ -179,11 +182,11 @@ pub fn run_benchmark(
                 trial: case.index,
                 density: case.density.to_string(),
                 method: method.to_string(),
-                source,
+                source: Box::new(source),
             };
             let mut source = map_source(config, method, case.spec.seed).map_err(wrap)?;
-            let result =
-                run_trial_with(config, source.as_mut(), &case.spec, &mut |_| Ok(())).map_err(wrap)?;
+            let result = run_trial_with(config, source.as_mut(), &case.spec, &mut |_| Ok(()))
+                .map_err(wrap)?;
             let row = TrialRow::new(case, &result);
             let times = result.sorted_perception_us();
             let keep = (first_case == Some((case.index, case.density))).then_some(result);

@@ -7,7 +7,7 @@ use thiserror::Error;
 pub enum ExperimentError {
     /// A trial, the closed loop or one of its stages failed.
     #[error(transparent)]
-    Eval(#[from] EvalError),
+    Eval(Box<EvalError>),
     /// A configuration value out of range (field path relative to the section).
     #[error(transparent)]
     Config(#[from] ConfigError),
@@ -21,7 +21,7 @@ pub enum ExperimentError {
         /// Method name.
         method: String,
         /// What failed.
-        source: EvalError,
+        source: Box<EvalError>,
     },
     /// A text argument (method, density, sweep parameter, value list) did not parse.
     #[error("{what}: cannot parse `{text}`: {reason}")]
@@ -49,4 +49,10 @@ pub enum ExperimentError {
         /// The serialiser's message.
         message: String,
     },
+}
+
+impl From<EvalError> for ExperimentError {
+    fn from(e: EvalError) -> Self {
+        Self::Eval(Box::new(e))
+    }
 }

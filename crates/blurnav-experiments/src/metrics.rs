@@ -65,7 +65,13 @@ impl StageSeconds {
         if t <= 0.0 {
             return [0.0; 4];
         }
-        [self.render_s, self.emulate_s, self.perceive_s, self.control_s].map(|s| 100.0 * s / t)
+        [
+            self.render_s,
+            self.emulate_s,
+            self.perceive_s,
+            self.control_s,
+        ]
+        .map(|s| 100.0 * s / t)
     }
 
     fn add(&mut self, r: &TrialRow) {
@@ -169,7 +175,11 @@ pub fn summarise(run: &BenchmarkRun) -> Vec<MethodSummary> {
                 pli_trials: pli.map_or(0, |p| p.1),
                 perception_us_median: percentile_sorted(&times, 0.5),
                 perception_us_p99: percentile_sorted(&times, 0.99),
-                events_per_step_mean: if steps > 0 { events / steps as f64 } else { 0.0 },
+                events_per_step_mean: if steps > 0 {
+                    events / steps as f64
+                } else {
+                    0.0
+                },
                 collisions,
                 timeouts: rows.iter().filter(|r| r.outcome == "timed-out").count(),
                 time_to_goal_s_mean: mean(|r| r.time_s),
@@ -202,7 +212,11 @@ mod tests {
             method,
             success,
             outcome: if success { "reached-goal" } else { "collided" }.to_owned(),
-            collision_kind: if success { String::new() } else { "trunk".to_owned() },
+            collision_kind: if success {
+                String::new()
+            } else {
+                "trunk".to_owned()
+            },
             path_length_m: length_m,
             straight_line_m: 20.0,
             time_s: length_m / 1.5,
@@ -240,10 +254,10 @@ mod tests {
             row(3, Method::GtDepth, true, 25.0),
         ];
         let m = [
-            row(0, Method::Defocus, true, 21.0),  // +5 %
-            row(1, Method::Defocus, false, 4.0),  // method failed: excluded
-            row(2, Method::Defocus, true, 30.0),  // reference failed: excluded
-            row(3, Method::Defocus, true, 27.5),  // +10 %
+            row(0, Method::Defocus, true, 21.0), // +5 %
+            row(1, Method::Defocus, false, 4.0), // method failed: excluded
+            row(2, Method::Defocus, true, 30.0), // reference failed: excluded
+            row(3, Method::Defocus, true, 27.5), // +10 %
         ];
         let g: Vec<&TrialRow> = gt.iter().collect();
         let r: Vec<&TrialRow> = m.iter().collect();
@@ -273,7 +287,10 @@ mod tests {
         };
         let s = summarise(&run);
         assert_eq!(s.len(), 2);
-        assert_eq!((s[0].method, s[1].method), (Method::GtDepth, Method::Defocus));
+        assert_eq!(
+            (s[0].method, s[1].method),
+            (Method::GtDepth, Method::Defocus)
+        );
         let d = &s[1];
         assert_eq!((d.trials, d.successes, d.success_rate_pct), (2, 1, 50.0));
         assert_eq!(d.pli_trials, 1);

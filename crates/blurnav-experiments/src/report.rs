@@ -28,10 +28,30 @@ pub struct PaperRow {
 
 /// The paper's Table 1, for reference only.
 pub const PAPER_TABLE_1: [PaperRow; 4] = [
-    PaperRow { method: "Depth Pro*", success_rate_pct: 90.0, pli_pct: 1.5, run_time_ms: 1001.12 },
-    PaperRow { method: "MiDaS-v2.1S*", success_rate_pct: 50.0, pli_pct: 2.5, run_time_ms: 350.125 },
-    PaperRow { method: "RAFT*", success_rate_pct: 80.0, pli_pct: 2.8, run_time_ms: 96.57 },
-    PaperRow { method: "defocus (paper)†", success_rate_pct: 70.0, pli_pct: 0.6, run_time_ms: 16.894 },
+    PaperRow {
+        method: "Depth Pro*",
+        success_rate_pct: 90.0,
+        pli_pct: 1.5,
+        run_time_ms: 1001.12,
+    },
+    PaperRow {
+        method: "MiDaS-v2.1S*",
+        success_rate_pct: 50.0,
+        pli_pct: 2.5,
+        run_time_ms: 350.125,
+    },
+    PaperRow {
+        method: "RAFT*",
+        success_rate_pct: 80.0,
+        pli_pct: 2.8,
+        run_time_ms: 96.57,
+    },
+    PaperRow {
+        method: "defocus (paper)†",
+        success_rate_pct: 70.0,
+        pli_pct: 0.6,
+        run_time_ms: 16.894,
+    },
 ];
 
 /// `results.csv`: a header and one row per trial × method. The columns
@@ -219,7 +239,8 @@ impl SummaryReport {
                     m.events_per_step_mean,
                     collisions,
                     m.timeouts,
-                    m.time_to_goal_s_mean.map_or("–".to_owned(), |t| format!("{t:.1}")),
+                    m.time_to_goal_s_mean
+                        .map_or("–".to_owned(), |t| format!("{t:.1}")),
                 );
             }
             for n in &self.not_run {
@@ -234,7 +255,9 @@ impl SummaryReport {
              for event methods, pixels of the frame for frame methods.\n\n",
         );
         s.push_str("### The paper's Table 1 (paper, for reference; 10 trials, * RTX 3090 Ti GPU, † i7-10th-gen CPU)\n\n");
-        s.push_str("| method (paper, for reference) | SR % | PLI % | run time ms |\n|---|---|---|---|\n");
+        s.push_str(
+            "| method (paper, for reference) | SR % | PLI % | run time ms |\n|---|---|---|---|\n",
+        );
         for p in &self.paper_table_1 {
             let _ = writeln!(
                 s,

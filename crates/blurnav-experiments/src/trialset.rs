@@ -4,7 +4,8 @@ use std::fmt;
 use std::str::FromStr;
 
 use blurnav_core::{ConfigError, check_positive};
-use blurnav_eval::{BlurnavConfig, TrialSpec};
+use blurnav_eval::{BlurnavConfig, EvalError, TrialSpec};
+use blurnav_focus::FocusMeasure;
 use blurnav_scene::Scene;
 use serde::{Deserialize, Serialize};
 
@@ -147,9 +148,9 @@ pub fn mix64(mut z: u64) -> u64 {
 
 /// Hash of a seed and a list of counters.
 pub fn derive_seed(seed: u64, counters: &[u64]) -> u64 {
-    counters
-        .iter()
-        .fold(mix64(seed), |h, &c| mix64(h ^ mix64(c.wrapping_add(0x5851_F42D))))
+    counters.iter().fold(mix64(seed), |h, &c| {
+        mix64(h ^ mix64(c.wrapping_add(0x5851_F42D)))
+    })
 }
 
 fn unit(seed: u64, k: u64) -> f64 {
@@ -176,7 +177,7 @@ pub fn trial_set(
     let forests: Vec<Scene> = (0..set.forests.min(set.trials))
         .map(|f| {
             Scene::generate(&params, derive_seed(set.seed, &[density_tag, f as u64, 0]))
-                .map_err(|e| ExperimentError::Eval(e.into()))
+                .map_err(|e| ExperimentError::from(EvalError::from(e)))
         })
         .collect::<Result<_, _>>()?;
     let (room_min, room_max) = forests
@@ -256,7 +257,10 @@ mod tests {
         for c in &a {
             let [sx, sy] = c.spec.start_xy_m;
             let [gx, gy] = c.spec.goal_xy_m;
-            assert!((1.0..=2.0).contains(&sx) && (22.0..=23.0).contains(&gx), "{sx} {gx}");
+            assert!(
+                (1.0..=2.0).contains(&sx) && (22.0..=23.0).contains(&gx),
+                "{sx} {gx}"
+            );
             assert!((1.5..=8.5).contains(&sy) && (1.5..=8.5).contains(&gy));
             for t in &c.spec.scene.trunks {
                 for p in [c.spec.start_xy_m, c.spec.goal_xy_m] {
@@ -289,5 +293,82 @@ mod tests {
         assert!(err.to_string().contains("trial_set.forests"), "{err}");
         assert!("thick".parse::<Density>().is_err());
         assert_eq!("dense".parse::<Density>().unwrap(), Density::Dense);
+    }
+}
+
+/// Parse `WxH` (e.g. `160x120`) into pixels.
+pub fn parse_resolution(text: &str) -> Result<(u32, u32), ExperimentError> {
+    let err = |reason: &str| ExperimentError::Parse {
+        what: "resolution",
+        text: text.to_owned(),
+        reason: reason.to_owned(),
+    };
+    let (w, h) = text
+        .split_once(['x', 'X', '×'])
+        .ok_or_else(|| err("expected WIDTHxHEIGHT, e.g. 640x480"))?;
+    let w: u32 = w
+        .trim()
+        .parse()
+        .map_err(|_| err("width is not a whole number"))?;
+    let h: u32 = h
+        .trim()
+        .parse()
+        .map_err(|_| err("height is not a whole number"))?;
+    if w < 32 || h < 32 {
+        return Err(err(
+            "both sides must be at least 32 px (one sharpness window)",
+        ));
+    }
+    Ok((w, h))
+}
+
+/// `config` at `width × height` pixels with the same sensor (so the same
+/// field of view and optics; the pixels grow) and the principal point at
+/// the new image centre. A local-variance focus window is scaled with the
+/// width (32 px with stride 8 at 640 px → 8 px with stride 2 at 160 px),
+/// so that it covers the same angle.
+pub fn with_resolution(config: &BlurnavConfig, width_px: u32, height_px: u32) -> BlurnavConfig {
+    let mut c = config.clone();
+    let scale = f64::from(width_px) / f64::from(config.camera.width_px);
+    c.camera.width_px = width_px;
+    c.camera.height_px = height_px;
+    c.camera.principal_point_px = None;
+    if let FocusMeasure::LocalVariance {
+        window_px,
+        stride_px,
+    } = config.perception.measure
+    {
+        let window_px = ((f64::from(window_px) * scale).round() as u32).max(4);
+        let stride_px = ((f64::from(stride_px) * scale).round() as u32).clamp(1, window_px);
+        c.perception.measure = FocusMeasure::LocalVariance {
+            window_px,
+            stride_px,
+        };
+    }
+    c
+}
+
+#[cfg(test)]
+mod resolution_tests {
+    use super::*;
+
+    #[test]
+    fn resolutions_parse() {
+        assert_eq!(parse_resolution("160x120").unwrap(), (160, 120));
+        assert_eq!(parse_resolution("640×480").unwrap(), (640, 480));
+        for bad in ["640", "ax4", "16x12", "640x-1"] {
+            assert!(parse_resolution(bad).is_err(), "{bad}");
+        }
+        let c = with_resolution(&BlurnavConfig::default(), 160, 120);
+        assert_eq!((c.camera.width_px, c.camera.height_px), (160, 120));
+        assert_eq!(c.camera.sensor_width_m, 0.036);
+        assert_eq!(
+            c.perception.measure,
+            FocusMeasure::LocalVariance {
+                window_px: 8,
+                stride_px: 2
+            }
+        );
+        c.validate().unwrap();
     }
 }

@@ -108,7 +108,9 @@ impl EventReader {
         &self.path
     }
 
-    /// Events per batch (default [`DEFAULT_BATCH_EVENTS`]); at least 1.
+    /// Events per batch (default [`DEFAULT_BATCH_EVENTS`]); at least 1. A
+    /// vector word is never split, so a batch may hold up to 31 more
+    /// (EVT 2.1 masks; 11 for EVT 3.0).
     pub fn set_batch_events(&mut self, n: usize) {
         self.batch_events = n.max(1);
     }
@@ -357,6 +359,12 @@ impl<'a> Fill<'a> {
     pub(crate) fn new(out: &'a mut EventBuffer) -> Self {
         let len = out.len();
         Fill { out, len }
+    }
+
+    /// Events in the buffer so far (including those before this `Fill`).
+    #[inline]
+    pub(crate) fn len(&self) -> usize {
+        self.len
     }
 
     /// Make room for `extra` more events.

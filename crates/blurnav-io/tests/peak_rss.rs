@@ -20,7 +20,8 @@ fn decoding_a_1_gb_aedat4_file_stays_under_100_mb() {
     let path = dir.path().join("big.aedat4");
     // Uncompressed packets: 16 bytes per event, so 1 GB is ~67 M events.
     let meta = Metadata::new(Format::Aedat4).with_resolution(640, 480);
-    let mut w = blurnav_io::create_aedat4_writer(&path, &meta, Aedat4Compression::None).expect("create");
+    let mut w =
+        blurnav_io::create_aedat4_writer(&path, &meta, Aedat4Compression::None).expect("create");
     let mut batch = EventBuffer::with_capacity(1 << 16);
     let mut t = 0i64;
     let mut written = 0u64;
@@ -28,7 +29,12 @@ fn decoding_a_1_gb_aedat4_file_stays_under_100_mb() {
         batch.clear();
         for i in 0..(1 << 16) {
             t += 1;
-            batch.push(Event { t_us: t, x: (i % 640) as u16, y: (i / 640 % 480) as u16, on: i % 2 == 0 });
+            batch.push(Event {
+                t_us: t,
+                x: (i % 640) as u16,
+                y: (i / 640 % 480) as u16,
+                on: i % 2 == 0,
+            });
         }
         w.write_batch(&batch).expect("write");
         written += batch.len() as u64;
@@ -46,6 +52,9 @@ fn decoding_a_1_gb_aedat4_file_stays_under_100_mb() {
         eprintln!("no /proc/self/status: peak RSS not measured");
         return;
     };
-    println!("file {size} bytes, {n} events, peak RSS {:.1} MB", peak as f64 / 1e6);
+    println!(
+        "file {size} bytes, {n} events, peak RSS {:.1} MB",
+        peak as f64 / 1e6
+    );
     assert!(peak < 100_000_000, "peak RSS {peak} bytes");
 }

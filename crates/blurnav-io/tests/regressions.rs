@@ -1,5 +1,6 @@
 //! Every saved fuzz input (`tests/regressions/*`, see its README) decodes
-//! with every decoder to events or an error naming a position, never a panic.
+//! with every decoder to events or an error naming a position, never a panic,
+//! and batches within their bound.
 
 use std::path::{Path, PathBuf};
 
@@ -19,15 +20,29 @@ fn saved_fuzz_inputs_never_panic() {
         let bytes = std::fs::read(f).expect("read");
         for format in ALL_FORMATS.into_iter().filter(|&f| f != Format::Hdf5) {
             let name = Path::new("regression.input");
-            let Ok(mut r) = EventReader::from_bytes(bytes.clone(), Some(format), name) else { continue };
+            let Ok(mut r) = EventReader::from_bytes(bytes.clone(), Some(format), name) else {
+                continue;
+            };
+            r.set_batch_events(997);
             let mut b = EventBuffer::new();
             loop {
                 match r.next_batch(&mut b) {
-                    Ok(true) => {}
+                    // The fuzz targets' bound: a word or packet is never split,
+                    // so a batch may exceed its size by a few events only.
+                    Ok(true) => assert!(
+                        b.len() <= 997 + 64,
+                        "{}: {format}: batch of {}",
+                        f.display(),
+                        b.len()
+                    ),
                     Ok(false) => break,
                     Err(e) => {
                         let m = e.to_string();
-                        assert!(m.contains("byte ") || m.contains("line "), "{}: {format}: {m}", f.display());
+                        assert!(
+                            m.contains("byte ") || m.contains("line "),
+                            "{}: {format}: {m}",
+                            f.display()
+                        );
                         break;
                     }
                 }

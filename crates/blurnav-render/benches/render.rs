@@ -88,6 +88,13 @@ fn main() {
         roll_rad: 0.03,
         ..CameraPose::level(DVec3::new(1.5 + 0.01 * k as f64, 5.0, 1.2), 0.0)
     };
+    if let Ok(n) = std::env::var("BLURNAV_PROFILE_FAST") {
+        // Profiling aid: only the level fast-mode loop, `n` frames.
+        let n = n.parse().unwrap_or(100);
+        let fast = seconds_per_frame(DofMode::Fast, moving, n);
+        report("fast, level camera", fast, fast.0);
+        return;
+    }
     let pin = seconds_per_frame(DofMode::Pinhole, moving, 60);
     let fast = seconds_per_frame(DofMode::Fast, moving, 60);
     let fast_tilted = seconds_per_frame(DofMode::Fast, tilted, 30);

@@ -20,7 +20,7 @@
 use blurnav_core::Image;
 use rayon::prelude::*;
 
-const TILE: usize = 16;
+const TILE: usize = 4;
 /// A sample is in front of (behind) pixel p when its depth is below
 /// (above) this ratio of p's; a curved trunk seen up close spans ~0.75.
 const FRONT_RATIO: f32 = 0.7;
@@ -140,23 +140,19 @@ impl ChordTable {
         let i = (x as usize).min(self.data.len() / self.stride.max(1) - 2);
         (i, x - i as f32)
     }
-
-    #[inline]
-    fn half_width(&self, (i, f): (usize, f32), t: usize) -> f32 {
-        let a = self.data[i * self.stride + t];
-        let b = self.data[(i + 1) * self.stride + t];
-        a + f * (b - a)
-    }
 }
 
 /// Scratch reused from frame to frame.
 #[derive(Debug, Default)]
 pub(crate) struct DofScratch {
     chords: ChordTable,
-    prefix: Vec<f64>,
+    /// Per row, `w + 1` entries `[Σ row[..i], row[i]]` (0 past the end):
+    /// one load gives what a fractional chord end needs.
+    prefix: Vec<[f64; 2]>,
     inv_area: Vec<f32>,
     tile_rmax: Vec<f32>,
     tile_rmin: Vec<f32>,
+    tile_gap: Vec<f32>,
     /// Per tile: window radius of the gather, and whether it is smooth.
     tile_plan: Vec<(f32, bool)>,
 }
@@ -176,7 +172,11 @@ pub(crate) fn gather(
     if w == 0 || h == 0 {
         return;
     }
-    let global_max = radius.data.iter().copied().fold(0.5f32, f32::max);
+    let global_max = radius
+        .data
+        .par_chunks(w)
+        .map(|row| row.iter().copied().fold(0.5f32, f32::max))
+        .reduce(|| 0.5f32, f32::max);
     if global_max <= 0.5 {
         // Every disc is the pixel itself: the pinhole image.
         out.data.copy_from_slice(&sharp.data);
@@ -184,25 +184,30 @@ pub(crate) fn gather(
     }
     // Row prefix sums (f64: differences of long sums must stay exact).
     s.prefix.clear();
-    s.prefix.resize(h * (w + 1), 0.0);
+    s.prefix.resize(h * (w + 1), [0.0; 2]);
     s.prefix
         .par_chunks_mut(w + 1)
         .zip(sharp.data.par_chunks(w))
         .for_each(|(p, row)| {
             let mut acc = 0.0f64;
-            p[0] = 0.0;
-            for (i, &v) in row.iter().enumerate() {
+            for (e, &v) in p.iter_mut().zip(row) {
+                *e = [acc, v as f64];
                 acc += v as f64;
-                p[i + 1] = acc;
+            }
+            if let Some(last) = p.last_mut() {
+                *last = [acc, 0.0];
             }
         });
     s.inv_area.clear();
-    s.inv_area.extend(
-        radius
-            .data
-            .iter()
-            .map(|&r| 1.0 / (std::f32::consts::PI * r * r).max(1.0)),
-    );
+    s.inv_area.resize(w * h, 0.0);
+    s.inv_area
+        .par_chunks_mut(w)
+        .zip(radius.data.par_chunks(w))
+        .for_each(|(ia, rs)| {
+            for (a, &r) in ia.iter_mut().zip(rs) {
+                *a = 1.0 / (std::f32::consts::PI * r * r).max(1.0);
+            }
+        });
     // Tile statistics and plans.
     let (tx, ty) = (w.div_ceil(TILE), h.div_ceil(TILE));
     s.tile_rmax.clear();
@@ -221,31 +226,49 @@ pub(crate) fn gather(
         }
     }
     let reach_tiles = ((global_max + 1.0) / TILE as f32).ceil() as isize;
-    s.tile_plan.clear();
-    for j in 0..ty as isize {
-        for i in 0..tx as isize {
-            let mut rmax = s.tile_rmax[(j as usize) * tx + i as usize];
-            let mut rmin = s.tile_rmin[(j as usize) * tx + i as usize];
-            for dj in -reach_tiles..=reach_tiles {
-                for di in -reach_tiles..=reach_tiles {
-                    let (ii, jj) = (i + di, j + dj);
-                    if ii < 0 || jj < 0 || ii >= tx as isize || jj >= ty as isize {
-                        continue;
-                    }
-                    let k = jj as usize * tx + ii as usize;
-                    // Pixel gap between the two tiles' rectangles.
-                    let gx = ((di.abs() - 1).max(0) as usize * TILE) as f32;
-                    let gy = ((dj.abs() - 1).max(0) as usize * TILE) as f32;
-                    let gap = (gx * gx + gy * gy).sqrt();
-                    if s.tile_rmax[k] + 1.0 >= gap {
-                        rmax = rmax.max(s.tile_rmax[k]);
-                        rmin = rmin.min(s.tile_rmin[k]);
-                    }
-                }
-            }
-            s.tile_plan.push((rmax, rmax - rmin <= tolerance_px));
+    // Pixel gap between two tiles' rectangles `|di|, |dj|` tiles apart.
+    let span = reach_tiles as usize + 1;
+    s.tile_gap.clear();
+    for dj in 0..span {
+        for di in 0..span {
+            let gx = (di.saturating_sub(1) * TILE) as f32;
+            let gy = (dj.saturating_sub(1) * TILE) as f32;
+            s.tile_gap.push((gx * gx + gy * gy).sqrt());
         }
     }
+    s.tile_plan.clear();
+    s.tile_plan.resize(tx * ty, (0.5, true));
+    let (tile_rmax, tile_rmin, tile_gap) = (&s.tile_rmax, &s.tile_rmin, &s.tile_gap);
+    s.tile_plan
+        .par_chunks_mut(tx)
+        .enumerate()
+        .for_each(|(j, plan_row)| {
+            let j = j as isize;
+            for (i, slot) in plan_row.iter_mut().enumerate() {
+                let i = i as isize;
+                let mut rmax = tile_rmax[(j as usize) * tx + i as usize];
+                let mut rmin = tile_rmin[(j as usize) * tx + i as usize];
+                for dj in -reach_tiles..=reach_tiles {
+                    let jj = j + dj;
+                    if jj < 0 || jj >= ty as isize {
+                        continue;
+                    }
+                    for di in -reach_tiles..=reach_tiles {
+                        let ii = i + di;
+                        if ii < 0 || ii >= tx as isize {
+                            continue;
+                        }
+                        let k = jj as usize * tx + ii as usize;
+                        let gap = tile_gap[dj.unsigned_abs() * span + di.unsigned_abs()];
+                        if tile_rmax[k] + 1.0 >= gap {
+                            rmax = rmax.max(tile_rmax[k]);
+                            rmin = rmin.min(tile_rmin[k]);
+                        }
+                    }
+                }
+                *slot = (rmax, rmax - rmin <= tolerance_px);
+            }
+        });
     s.chords.ensure(global_max + 1.0);
     let (prefix, inv_area, plan, chords) = (&s.prefix, &s.inv_area, &s.tile_plan, &s.chords);
     out.data
@@ -270,46 +293,57 @@ pub(crate) fn gather(
 #[inline]
 fn disc_prefix(
     sharp: &Image<f32>,
-    prefix: &[f64],
+    prefix: &[[f64; 2]],
     chords: &ChordTable,
     r: f32,
     x: usize,
     y: usize,
 ) -> f32 {
     let (w, h) = (sharp.width, sharp.height);
-    let rows = (r + 0.5) as isize; // r > 0: truncation is floor
-    let at = chords.locate(r);
+    let rows = (r + 0.5) as usize; // r > 0: truncation is floor
+    // Chord half-widths for |dy| = 0..=rows, interpolated between the two
+    // tabulated radii around r (slices: no per-row index arithmetic).
+    let (i, f) = chords.locate(r);
+    let lo = chords.data.get(i * chords.stride..i * chords.stride + rows + 1);
+    let hi = chords.data.get((i + 1) * chords.stride..(i + 1) * chords.stride + rows + 1);
+    let (Some(lo), Some(hi)) = (lo, hi) else {
+        return sharp.data.get(y * w + x).copied().unwrap_or(0.0);
+    };
     let (mut sum, mut weight) = (0.0f64, 0.0f64);
     let cx = x as f64 + 0.5;
-    for dy in -rows..=rows {
-        let yy = y as isize + dy;
-        if yy < 0 || yy >= h as isize {
-            continue;
-        }
-        let yy = yy as usize;
-        let hw = chords.half_width(at, dy.unsigned_abs()) as f64;
+    let row = |yy: usize| prefix.get(yy * (w + 1)..(yy + 1) * (w + 1));
+    // Prefix value at a fractional position s = k + frac ∈ [0, w].
+    let at = |p: &[[f64; 2]], k: usize, frac: f64| p.get(k).map_or(0.0, |&[acc, v]| acc + frac * v);
+    // Rows y − t and y + t share the chord: its ends are located once.
+    for (t, (&a0, &b0)) in lo.iter().zip(hi).enumerate() {
+        let hw = (a0 + f * (b0 - a0)) as f64;
         let a = (cx - hw).max(0.0);
         let b = (cx + hw).min(w as f64);
         if b <= a {
             continue;
         }
-        let p = &prefix[yy * (w + 1)..(yy + 1) * (w + 1)];
-        let row = sharp.row(yy);
-        let f = |s: f64| {
-            let i = s as usize; // s ≥ 0: truncation is floor
-            if i >= w {
-                p[w]
-            } else {
-                p[i] + (s - i as f64) * row[i] as f64
-            }
+        let (ka, kb) = (a as usize, b as usize); // ≥ 0: truncation is floor
+        let (fa, fb) = (a - ka as f64, b - kb as f64);
+        let mut add = |p: &[[f64; 2]]| {
+            sum += at(p, kb, fb) - at(p, ka, fa);
+            weight += b - a;
         };
-        sum += f(b) - f(a);
-        weight += b - a;
+        if t <= y
+            && let Some(p) = row(y - t)
+        {
+            add(p);
+        }
+        if t > 0
+            && y + t < h
+            && let Some(p) = row(y + t)
+        {
+            add(p);
+        }
     }
     if weight > 0.0 {
         (sum / weight) as f32
     } else {
-        sharp.data[y * w + x]
+        sharp.data.get(y * w + x).copied().unwrap_or(0.0)
     }
 }
 

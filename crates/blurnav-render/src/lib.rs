@@ -59,7 +59,7 @@ use blurnav_scene::Scene;
 use rayon::prelude::*;
 
 use crate::texture::{TextureCache, hash3, unit};
-use crate::trace::{SceneGeom, Surface, shade};
+use crate::trace::{ColumnFrame, SceneGeom, Surface, shade};
 
 /// One rendered frame.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -92,7 +92,7 @@ pub struct Renderer {
     sharp: Image<f32>,
     radius: Image<f32>,
     coc: Image<f32>,
-    columns: Vec<(f64, Surface)>,
+    columns: Vec<(f64, Surface, Option<ColumnFrame>)>,
     dof: dof::DofScratch,
     radius_map: dof::RadiusMap,
 }
@@ -233,15 +233,18 @@ impl Renderer {
                 let radius_map = &self.radius_map;
                 self.radius.reset(w, h, 0.0);
                 self.coc.reset(w, h, 0.0);
+                let coc = CocPx::new(lens);
                 self.radius
                     .data
-                    .par_iter_mut()
-                    .zip(self.coc.data.par_iter_mut())
-                    .zip(out.depth_m.data.par_iter())
-                    .for_each(|((r, c), &z)| {
-                        let coc = lens.coc_px(z as f64);
-                        *c = coc as f32;
-                        *r = radius_map.map((0.5 * coc).min(half_cap));
+                    .par_chunks_mut(w)
+                    .zip(self.coc.data.par_chunks_mut(w))
+                    .zip(out.depth_m.data.par_chunks(w))
+                    .for_each(|((rs, cs), zs)| {
+                        for ((r, c), &z) in rs.iter_mut().zip(cs).zip(zs) {
+                            let px = coc.at(z as f64);
+                            *c = px as f32;
+                            *r = radius_map.map((0.5 * px).min(half_cap));
+                        }
                     });
                 dof::gather(
                     &self.sharp,
@@ -262,19 +265,24 @@ impl Renderer {
         }
         if self.config.dof != DofMode::Fast {
             // (Fast mode filled it alongside the gather radii.)
-            let lens = &self.lens;
+            let coc = CocPx::new(&self.lens);
             self.coc.reset(w, h, 0.0);
             self.coc
                 .data
-                .par_iter_mut()
-                .zip(out.depth_m.data.par_iter())
-                .for_each(|(c, &z)| *c = lens.coc_px(z as f64) as f32);
+                .par_chunks_mut(w)
+                .zip(out.depth_m.data.par_chunks(w))
+                .for_each(|(cs, zs)| {
+                    for (c, &z) in cs.iter_mut().zip(zs) {
+                        *c = coc.at(z as f64) as f32;
+                    }
+                });
         }
         Ok(())
     }
 
     /// Pinhole render with an `n × n` regular sub-pixel grid; depth from
     /// the pixel-centre ray.
+    #[inline(never)]
     fn primary(&mut self, view: &View, level: bool, lum: &mut Image<f32>, depth: &mut Image<f32>) {
         let (w, h) = (self.lens.width_px as usize, self.lens.height_px as usize);
         lum.reset(w, h, 0.0);
@@ -286,6 +294,7 @@ impl Renderer {
         let textures = &self.textures.textures[..];
         let ddu = view.right * (inv_n / view.fp);
         let ddv = view.down * (inv_n / view.fp);
+        let footprint = Some((ddu, ddv, bias));
         // Sub-pixel offsets, plus the centre (for depth) when n is even.
         let mut offs_buf = [0.5f64; 8]; // antialias_grid ≤ 8 (validated)
         for (i, o) in offs_buf.iter_mut().enumerate().take(n) {
@@ -297,7 +306,7 @@ impl Renderer {
             // One 2-D cast per (sub-)column: trunks and walls are vertical.
             let cols = n + usize::from(centre_extra);
             self.columns.clear();
-            self.columns.resize(w * cols, (0.0, Surface::Floor));
+            self.columns.resize(w * cols, (0.0, Surface::Floor, None));
             self.columns
                 .par_chunks_mut(cols)
                 .enumerate()
@@ -305,7 +314,9 @@ impl Renderer {
                     for (k, slot) in c.iter_mut().enumerate() {
                         let off = offs.get(k).copied().unwrap_or(0.5);
                         let d = view.dir(x as f64 + off, view.cy);
-                        *slot = geom.cast_vertical(view.o, d);
+                        let hit = geom.cast_vertical(view.o, d);
+                        let column = ColumnFrame::new(geom, textures, view.o, d, hit, footprint);
+                        *slot = (hit.0, hit.1, column);
                     }
                 });
         }
@@ -322,13 +333,20 @@ impl Renderer {
                     for (j, &oy) in offs.iter().enumerate() {
                         for (i, &ox) in offs.iter().enumerate() {
                             let d = view.dir(x as f64 + ox, y as f64 + oy);
-                            let (tv, sv) = if level {
+                            let (tv, sv, column) = if level {
                                 columns[x * cols + i]
                             } else {
-                                geom.cast_vertical(view.o, d)
+                                let (tv, sv) = geom.cast_vertical(view.o, d);
+                                (tv, sv, None)
                             };
                             let (t, s) = geom.resolve(view.o, d, tv, sv);
-                            acc += shade(geom, textures, view.o, d, t, s, Some((ddu, ddv, bias)));
+                            acc += match column {
+                                // The column's own trunk or wall (not floor or ceiling).
+                                Some(cf) if matches!(s, Surface::Trunk(_) | Surface::Wall(_)) => {
+                                    cf.shade(textures, view.o, d, t)
+                                }
+                                _ => shade(geom, textures, view.o, d, t, s, footprint),
+                            };
                             if !centre_extra && 2 * i + 1 == n && 2 * j + 1 == n {
                                 centre_t = Some(t);
                             }
@@ -338,7 +356,8 @@ impl Renderer {
                     let t = centre_t.unwrap_or_else(|| {
                         let d = view.dir(x as f64 + 0.5, y as f64 + 0.5);
                         let (tv, sv) = if level {
-                            columns[x * cols + n]
+                            let (tv, sv, _) = columns[x * cols + n];
+                            (tv, sv)
                         } else {
                             geom.cast_vertical(view.o, d)
                         };
@@ -407,6 +426,33 @@ impl Renderer {
                 }
             },
         );
+    }
+}
+
+/// [`ThinLens::coc_px`] with its constants folded: one division per pixel
+/// instead of four (it ran once per pixel per frame).
+#[derive(Debug, Clone, Copy)]
+struct CocPx {
+    /// `A·f / ((Z_f − f)·p)`: the CoC at infinity, pixels.
+    at_infinity_px: f64,
+    focus_distance_m: f64,
+}
+
+impl CocPx {
+    fn new(lens: &ThinLens) -> Self {
+        Self {
+            at_infinity_px: lens.coc_px(f64::INFINITY),
+            focus_distance_m: lens.focus_distance_m,
+        }
+    }
+
+    /// `c(Z)/p = c(∞)/p · |Z − Z_f| / Z`.
+    #[inline]
+    fn at(&self, z_m: f64) -> f64 {
+        if z_m.is_infinite() {
+            return self.at_infinity_px;
+        }
+        self.at_infinity_px * (z_m - self.focus_distance_m).abs() / z_m
     }
 }
 

@@ -23,6 +23,9 @@ const PROCEDURAL_SIZE: usize = 256;
 #[derive(Debug, Clone)]
 pub(crate) struct MipTexture {
     levels: Vec<Image<f32>>,
+    /// Texels per metre `[along, up]` of each level (hoisted out of the
+    /// per-lookup arithmetic: a division per lookup showed in profiles).
+    level_scale: Vec<[f64; 2]>,
     /// Texels per metre at level 0, `[along, up]`.
     pub texels_per_m: [f64; 2],
     /// Tile size in metres `[along, up]`.
@@ -55,8 +58,19 @@ impl MipTexture {
             }
             levels.push(next);
         }
+        let (w0, h0) = (levels[0].width as f64, levels[0].height as f64);
+        let level_scale = levels
+            .iter()
+            .map(|l| {
+                [
+                    texels_per_m[0] * (l.width as f64 / w0),
+                    texels_per_m[1] * (l.height as f64 / h0),
+                ]
+            })
+            .collect();
         Self {
             levels,
+            level_scale,
             texels_per_m,
             tile_m,
         }
@@ -180,14 +194,15 @@ impl MipTexture {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn bilinear(&self, level: usize, u_m: f64, v_m: f64) -> f32 {
-        let Some(img) = self.levels.get(level) else {
+        let (Some(img), Some(&[sx, sy])) = (self.levels.get(level), self.level_scale.get(level))
+        else {
             return 0.0;
         };
         let (w, h) = (img.width, img.height);
-        let x = u_m * self.texels_per_m[0] * (w as f64 / self.levels[0].width as f64) - 0.5;
-        let y = v_m * self.texels_per_m[1] * (h as f64 / self.levels[0].height as f64) - 0.5;
+        let x = u_m * sx - 0.5;
+        let y = v_m * sy - 0.5;
         let (xi, yi) = (floor_i64(x), floor_i64(y));
         let (fx, fy) = ((x - xi as f64) as f32, (y - yi as f64) as f32);
         let x0 = wrap(xi, w);

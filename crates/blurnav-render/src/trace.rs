@@ -266,6 +266,117 @@ pub(crate) fn shade(
 ) -> f32 {
     let p = o + d * t;
     let f = geom.surface_frame(p, s);
+    shade_frame(textures, d, t, &f, geom.irradiance(f.n), footprint)
+}
+
+/// Per-column shading data of a vertical surface (trunk or wall) for a
+/// level camera: every pixel of the column hits it at the same horizontal
+/// point and the same `t`, so normal, `u`, tangents and irradiance are
+/// shared; only `v` (height) and the vertical part of the ray change down
+/// the column. Saves the trunk's `atan2`, the frame set-up and most of the
+/// ray-differential arithmetic per pixel (the profile's largest primary cost).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ColumnFrame {
+    frame: SurfaceFrame,
+    /// `v = p.z + v_offset` (the trunk's texture offset; 0 for walls).
+    v_offset: f64,
+    irradiance: f64,
+    /// Footprint in texels as affine functions of the ray's `d.z`:
+    /// `[au, bu]` constant, `av = av0 − d.z·av1`, `bv = bv0 − d.z·bv1`
+    /// (the terms of [`shade`]'s differentials with `n`, `tu` horizontal
+    /// and `tv = z`), and the LOD bias.
+    lod_terms: Option<[f64; 7]>,
+}
+
+impl ColumnFrame {
+    /// The frame of the vertical hit `(t, s)` of ray `o + t·d`, or `None`
+    /// when `s` is not a vertical surface.
+    #[inline]
+    pub fn new(
+        geom: &SceneGeom,
+        textures: &[MipTexture],
+        o: DVec3,
+        d: DVec3,
+        (t, s): (f64, Surface),
+        footprint: Option<(DVec3, DVec3, f64)>,
+    ) -> Option<Self> {
+        let v_offset = match s {
+            Surface::Trunk(i) => geom.trunks.get(i)?.offset[1],
+            Surface::Wall(_) => 0.0,
+            Surface::Floor | Surface::Ceiling => return None,
+        };
+        let frame = geom.surface_frame(o + d * t, s);
+        let lod_terms = match (footprint, textures.get(frame.material)) {
+            (Some((ddu, ddv, bias)), Some(tex)) => {
+                // As in `shade`: dP = t·(dd − d·(dd·n)/(d·n)); n·z = 0, so
+                // d·n does not depend on d.z.
+                let dn = d.dot(frame.n);
+                let dn = if dn.abs() < 1e-4 { -1e-4 } else { dn };
+                let (b, c) = (ddu.dot(frame.n) / dn, ddv.dot(frame.n) / dn);
+                let d_tu = d.dot(frame.tu);
+                let [ku, kv] = tex.texels_per_m;
+                Some([
+                    t * (ddu.dot(frame.tu) - d_tu * b) * ku,
+                    t * (ddv.dot(frame.tu) - d_tu * c) * ku,
+                    t * ddu.z * kv,
+                    t * b * kv,
+                    t * ddv.z * kv,
+                    t * c * kv,
+                    bias,
+                ])
+            }
+            _ => None,
+        };
+        Some(Self {
+            frame,
+            v_offset,
+            irradiance: geom.irradiance(frame.n),
+            lod_terms,
+        })
+    }
+
+    /// [`shade`] of the column's surface for a ray `o + t·d` of the column
+    /// (the footprint was fixed by [`Self::new`]).
+    #[inline]
+    pub fn shade(&self, textures: &[MipTexture], o: DVec3, d: DVec3, t: f64) -> f32 {
+        let f = &self.frame;
+        let Some(tex) = textures.get(f.material) else {
+            return 0.0;
+        };
+        let v = (o.z + d.z * t) + self.v_offset;
+        let lod = match self.lod_terms {
+            Some([au, bu, av0, av1, bv0, bv1, bias]) => {
+                let (av, bv) = (av0 - d.z * av1, bv0 - d.z * bv1);
+                footprint_lod(au * au + av * av, bu * bu + bv * bv) + bias
+            }
+            None => 0.0,
+        };
+        let albedo = tex.sample(f.uv[0], v, lod) as f64;
+        (albedo * self.irradiance) as f32
+    }
+}
+
+/// Mip level for a footprint with squared axis lengths `la`, `lb` (texels²).
+/// Isotropic mip-mapping must pick one size: the longer axis blurs grazing
+/// floors into mush, the shorter aliases; take the longer one halved (at
+/// most one octave of under-filtering along it) but never below the shorter.
+#[inline]
+fn footprint_lod(la: f64, lb: f64) -> f64 {
+    let (long, short) = if la > lb { (la, lb) } else { (lb, la) };
+    let len2 = (0.25 * long).max(short);
+    0.5 * log2_approx(len2.max(1e-12))
+}
+
+/// Shading given the surface frame and its irradiance.
+#[inline]
+fn shade_frame(
+    textures: &[MipTexture],
+    d: DVec3,
+    t: f64,
+    f: &SurfaceFrame,
+    irradiance: f64,
+    footprint: Option<(DVec3, DVec3, f64)>,
+) -> f32 {
     let Some(tex) = textures.get(f.material) else {
         return 0.0;
     };
@@ -274,22 +385,17 @@ pub(crate) fn shade(
             // Ray differentials on the tangent plane: dP = t·(dd − d·(dd·n)/(d·n)).
             let dn = d.dot(f.n);
             let dn = if dn.abs() < 1e-4 { -1e-4 } else { dn };
-            let dpu = (ddu - d * (ddu.dot(f.n) / dn)) * t;
-            let dpv = (ddv - d * (ddv.dot(f.n) / dn)) * t;
+            let inv_dn = 1.0 / dn;
+            let dpu = (ddu - d * (ddu.dot(f.n) * inv_dn)) * t;
+            let dpv = (ddv - d * (ddv.dot(f.n) * inv_dn)) * t;
             let [ku, kv] = tex.texels_per_m;
             let (au, av) = (dpu.dot(f.tu) * ku, dpu.dot(f.tv) * kv);
             let (bu, bv) = (dpv.dot(f.tu) * ku, dpv.dot(f.tv) * kv);
-            // Footprint axes in texels. Isotropic mip-mapping must pick one
-            // size: the longer axis blurs grazing floors into mush, the
-            // shorter aliases; take the longer one halved (at most one
-            // octave of under-filtering along it) but never below the shorter.
-            let (la, lb) = (au * au + av * av, bu * bu + bv * bv);
-            let (long, short) = if la > lb { (la, lb) } else { (lb, la) };
-            let len2 = (0.25 * long).max(short);
-            0.5 * log2_approx(len2.max(1e-12)) + bias
+            // Footprint axes in texels.
+            footprint_lod(au * au + av * av, bu * bu + bv * bv) + bias
         }
         None => 0.0,
     };
     let albedo = tex.sample(f.uv[0], f.uv[1], lod) as f64;
-    (albedo * geom.irradiance(f.n)) as f32
+    (albedo * irradiance) as f32
 }

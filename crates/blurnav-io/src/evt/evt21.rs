@@ -114,11 +114,12 @@ mod tests {
     fn masks_expand_to_events_in_both_word_orders() {
         let high = (0x8u64 << 60) | (0x12345u64 << 32); // t >> 6 = 0x12345
         let pos = (0x1u64 << 60) | (5u64 << 54) | (64u64 << 43) | (700u64 << 32) | 0b1001;
-        let neg = (0x0u64 << 60) | (63u64 << 54) | (1248u64 << 43) | (3u64 << 32) | (1 << 31);
+        let neg = (63u64 << 54) | (1248u64 << 43) | (3u64 << 32) | (1 << 31); // type 0x0: EVT_NEG
         let trig = 0xAu64 << 60;
         for legacy in [false, true] {
             let bytes = file(legacy, &[neg, high, pos, trig, neg]);
-            let mut r = EventReader::from_bytes(bytes, None, std::path::Path::new("t.raw")).expect("open");
+            let mut r =
+                EventReader::from_bytes(bytes, None, std::path::Path::new("t.raw")).expect("open");
             assert_eq!(r.metadata().format, Format::Evt21);
             assert_eq!(r.metadata().resolution(), Some((1280, 720)));
             let mut b = EventBuffer::new();
@@ -126,7 +127,11 @@ mod tests {
             let t0 = 0x12345i64 << 6;
             let got: Vec<_> = b.iter().map(|e| (e.t_us - t0, e.x, e.y, e.on)).collect();
             // The first NEG word comes before any TIME_HIGH: dropped.
-            assert_eq!(got, vec![(5, 64, 700, true), (5, 67, 700, true), (63, 1279, 3, false)], "legacy {legacy}");
+            assert_eq!(
+                got,
+                vec![(5, 64, 700, true), (5, 67, 700, true), (63, 1279, 3, false)],
+                "legacy {legacy}"
+            );
         }
     }
 }

@@ -78,7 +78,14 @@ impl Decoder for Evt3Decoder {
             let mut s_started = self.started;
             let (mut high12, mut base, mut time) = (self.high12, self.time_base, self.time);
             let (mut y, mut bx, mut pol) = (self.y, self.base_x, self.pol);
-            for b in data[..n * 2].chunks_exact(2) {
+            // A vector word yields up to 12 events: stop at the word that
+            // fills the batch so a batch never exceeds `max` by more than 11.
+            let mut used = n;
+            for (k, b) in data[..n * 2].chunks_exact(2).enumerate() {
+                if fill.len() >= target {
+                    used = k;
+                    break;
+                }
                 let w = u16::from_le_bytes([b[0], b[1]]);
                 fill.ensure(12);
                 let payload = u32::from(w & 0x0fff);
@@ -132,7 +139,7 @@ impl Decoder for Evt3Decoder {
             self.started = s_started;
             (self.high12, self.time_base, self.time) = (high12, base, time);
             (self.y, self.base_x, self.pol) = (y, bx, pol);
-            self.chunks.consume(n * 2);
+            self.chunks.consume(used * 2);
             if out.len() >= target {
                 return Ok(true);
             }

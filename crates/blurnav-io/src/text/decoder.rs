@@ -276,8 +276,12 @@ mod tests {
     use crate::{EventReader, Format};
     use blurnav_core::{Event, EventBuffer};
 
-    fn read(text: &str, f: Option<Format>) -> Result<(crate::Metadata, EventBuffer), crate::IoError> {
-        let mut r = EventReader::from_bytes(text.as_bytes().to_vec(), f, std::path::Path::new("t.csv"))?;
+    fn read(
+        text: &str,
+        f: Option<Format>,
+    ) -> Result<(crate::Metadata, EventBuffer), crate::IoError> {
+        let mut r =
+            EventReader::from_bytes(text.as_bytes().to_vec(), f, std::path::Path::new("t.csv"))?;
         let mut b = EventBuffer::new();
         r.read_to_end(&mut b)?;
         Ok((r.metadata().clone(), b))
@@ -285,7 +289,12 @@ mod tests {
 
     #[test]
     fn csv_columns_in_any_order_and_unit() {
-        let ev = Event { t_us: 1500, x: 3, y: 4, on: true };
+        let ev = Event {
+            t_us: 1500,
+            x: 3,
+            y: 4,
+            on: true,
+        };
         for (csv, t_us) in [
             ("x,y,polarity,timestamp_ns\n3,4,1,1500000\n", 1500),
             ("t[s],x,y,p\n0.0015,3,4,1\n", 1500),
@@ -305,12 +314,27 @@ mod tests {
 
     #[test]
     fn text_header_and_size_line() {
-        let (m, b) = read("# camera Cam A\n640 480\n0.5 1 2 -1\n\n1 3 4 1\n", Some(Format::Text)).expect("read");
+        let (m, b) = read(
+            "# camera Cam A\n640 480\n0.5 1 2 -1\n\n1 3 4 1\n",
+            Some(Format::Text),
+        )
+        .expect("read");
         assert_eq!(m.resolution(), Some((640, 480)));
         assert_eq!(m.camera.as_deref(), Some("Cam A"));
         assert_eq!(b.len(), 2);
-        assert_eq!(b.get(0), Event { t_us: 500_000, x: 1, y: 2, on: false });
+        assert_eq!(
+            b.get(0),
+            Event {
+                t_us: 500_000,
+                x: 1,
+                y: 2,
+                on: false
+            }
+        );
         let err = read("0.5 1 2\n", Some(Format::Text)).expect_err("3 fields");
-        assert!(err.to_string().contains("line 1: expected 4 fields"), "{err}");
+        assert!(
+            err.to_string().contains("line 1: expected 4 fields"),
+            "{err}"
+        );
     }
 }

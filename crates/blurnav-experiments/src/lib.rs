@@ -1,0 +1,54 @@
+//! # blurnav-experiments
+//!
+//! The paper's experiments on blurnav's closed loop. A fixed, seeded
+//! [`trial_set`] (forests × start/goal pairs at a trunk [`Density`]) is
+//! flown by every [`Method`](blurnav_eval::Method) through the same loop
+//! and the same policy, in parallel and independent of the thread count
+//! ([`run_benchmark`]); [`summarise`] turns the rows into Table 1's
+//! metrics — success rate, path-length increase against `gt-depth`,
+//! perception time per step, events per step, collisions by kind — and
+//! [`SummaryReport`] writes them as Markdown (beside the paper's
+//! published rows) and JSON. [`run_sweep`] varies one design parameter
+//! (aperture, focus, focal length with Z_f scaled, window, speed) and
+//! shows what the paper's Fig. 2 and Remarks 2–4 describe.
+//!
+//! ```
+//! use blurnav_eval::{BlurnavConfig, Method};
+//! use blurnav_experiments::{Density, TrialSetConfig, path_length_increase_pct, trial_set};
+//!
+//! let config = BlurnavConfig::default();
+//! let set = TrialSetConfig { trials: 3, ..TrialSetConfig::default() };
+//! let cases = trial_set(&config, &set, Density::Medium)?;
+//! assert_eq!(cases.len(), 3);
+//! // Same arguments, same trials.
+//! let again = trial_set(&config, &set, Density::Medium)?;
+//! assert_eq!(cases[2].spec.goal_xy_m, again[2].spec.goal_xy_m);
+//! assert!(path_length_increase_pct(&[], &[]).is_none());
+//! # Ok::<(), blurnav_experiments::ExperimentError>(())
+//! ```
+
+mod bench;
+mod error;
+mod metrics;
+mod report;
+mod sweep;
+mod trialset;
+
+pub use bench::{BenchmarkRun, NotRun, TIMING_COLUMNS, TrialRow, available_methods, run_benchmark};
+pub use error::ExperimentError;
+pub use metrics::{
+    MethodSummary, StageSeconds, path_length_increase_pct, success_rate_pct, summarise,
+    total_stages,
+};
+pub use report::{
+    PAPER_TABLE_1, PaperRow, RunDescription, SummaryReport, results_csv, sr_by_density_figure,
+    trajectories_figure,
+};
+pub use sweep::{
+    BACKGROUND_MIN_DEPTH_M, FIGURE_WINDOWS, FOREGROUND_MAX_DEPTH_M, REFERENCE_FOCAL_LENGTH_M,
+    SweepParam, SweepPoint, SweepResult, figure_scene, run_sweep, sweep_plots,
+};
+pub use trialset::{
+    Density, TrialCase, TrialSetConfig, derive_seed, mix64, parse_resolution, trial_set,
+    with_resolution,
+};

@@ -1,0 +1,405 @@
+//! Sweeps of one design parameter (the paper's Fig. 2 and Remarks 2–4):
+//! the same pose seen at each value (rendered | events | sharpness), the
+//! foreground/background sharpness ratio, and the success rate.
+
+use std::fmt;
+use std::str::FromStr;
+
+use blurnav_core::{CameraPose, DVec3, Image};
+use blurnav_eval::{BlurnavConfig, EventSource, MapSource, Method, WindowMotion};
+use blurnav_render::{DofMode, Frame, Renderer};
+use blurnav_scene::{Scene, Trunk};
+use blurnav_viz::{
+    Colormap, LinePlot, Panel, RgbImage, Series, apply_colormap, compose_grid, event_frame_to_rgb,
+    plot_lines, tone_map_luminance,
+};
+use serde::Serialize;
+
+use crate::ExperimentError;
+use crate::bench::run_benchmark;
+use crate::metrics::success_rate_pct;
+use crate::trialset::{Density, TrialSetConfig, trial_set};
+
+/// The focal length the paper's Z_f = 1.5 m goes with (Remark 4 scales
+/// Z_f with f), metres.
+pub const REFERENCE_FOCAL_LENGTH_M: f64 = 0.035;
+
+/// A design parameter to sweep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SweepParam {
+    /// f-number N of the defocus lens (dimensionless).
+    Aperture,
+    /// Focus distance Z_f, metres.
+    Focus,
+    /// Focal length f, millimetres, with Z_f scaled as `1.5 m · f / 35 mm`
+    /// (Remark 4) and the sensor unchanged.
+    FocalLength,
+    /// Event window ΔT, microseconds (Remarks 2–3).
+    Window,
+    /// Forward speed, m/s (Remark 2).
+    Speed,
+}
+
+impl SweepParam {
+    /// Every parameter.
+    pub const ALL: [SweepParam; 5] = [
+        SweepParam::Aperture,
+        SweepParam::Focus,
+        SweepParam::FocalLength,
+        SweepParam::Window,
+        SweepParam::Speed,
+    ];
+
+    /// Name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            SweepParam::Aperture => "aperture",
+            SweepParam::Focus => "focus",
+            SweepParam::FocalLength => "focal-length",
+            SweepParam::Window => "window",
+            SweepParam::Speed => "speed",
+        }
+    }
+
+    /// Axis label with unit.
+    pub fn axis_label(self) -> &'static str {
+        match self {
+            SweepParam::Aperture => "f-number N",
+            SweepParam::Focus => "focus distance Z_f (m)",
+            SweepParam::FocalLength => "focal length f (mm), Z_f scaled",
+            SweepParam::Window => "event window ΔT (µs)",
+            SweepParam::Speed => "forward speed (m/s)",
+        }
+    }
+
+    /// The paper's value (the default configuration's).
+    pub fn default_values(self) -> Vec<f64> {
+        match self {
+            SweepParam::Aperture => vec![1.4, 1.6, 2.8, 5.6, 11.0, 22.0],
+            SweepParam::Focus => vec![0.75, 1.0, 1.5, 2.0, 3.0],
+            SweepParam::FocalLength => vec![16.0, 25.0, 35.0, 50.0],
+            SweepParam::Window => vec![250.0, 500.0, 1000.0, 2000.0, 5000.0],
+            SweepParam::Speed => vec![0.5, 1.0, 1.5, 2.0, 3.0],
+        }
+    }
+
+    /// `config` with this parameter set to `value` (validated).
+    pub fn apply(
+        self,
+        config: &BlurnavConfig,
+        value: f64,
+    ) -> Result<BlurnavConfig, ExperimentError> {
+        let mut c = config.clone();
+        match self {
+            SweepParam::Aperture => c.camera.f_number = value,
+            SweepParam::Focus => c.camera.focus_distance_m = value,
+            SweepParam::FocalLength => {
+                let f_m = value * 1e-3;
+                c.camera.focal_length_m = f_m;
+                c.camera.focus_distance_m =
+                    config.camera.focus_distance_m * f_m / REFERENCE_FOCAL_LENGTH_M;
+            }
+            SweepParam::Window => {
+                if !(value.is_finite() && value >= 1.0) {
+                    return Err(ExperimentError::Parse {
+                        what: "window value",
+                        text: value.to_string(),
+                        reason: "must be at least 1 µs".to_owned(),
+                    });
+                }
+                c.perception.window_us = value.round() as i64;
+            }
+            SweepParam::Speed => {
+                c.perception.forward_speed_mps = value;
+                // Let the flight controller reach the commanded speed.
+                c.flight.max_speed_mps = c.flight.max_speed_mps.max(1.5 * value);
+            }
+        }
+        c.validate()?;
+        Ok(c)
+    }
+}
+
+impl fmt::Display for SweepParam {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for SweepParam {
+    type Err = ExperimentError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        SweepParam::ALL
+            .into_iter()
+            .find(|p| p.name() == s)
+            .ok_or_else(|| ExperimentError::Parse {
+                what: "sweep parameter",
+                text: s.to_owned(),
+                reason: "known: aperture, focus, focal-length, window, speed".to_owned(),
+            })
+    }
+}
+
+/// Depth below which a pixel counts as foreground (the near trunk of the
+/// figure scene, whose surface is ~1.35–1.5 m away), metres.
+pub const FOREGROUND_MAX_DEPTH_M: f32 = 2.0;
+/// Depth beyond which a pixel counts as background, metres.
+pub const BACKGROUND_MIN_DEPTH_M: f32 = 6.0;
+
+/// The scene of the figure: the configured room with three trunks ahead
+/// of the camera at (2, 5): near (surface ~1.35 m, a little left), middle
+/// (~3.8 m, right) and far (~7.8 m, left); walls beyond.
+pub fn figure_scene(config: &BlurnavConfig) -> (Scene, CameraPose) {
+    let mut scene = Scene::empty_room(&config.scene, 7);
+    scene.trunks.push(Trunk::new([3.5, 5.35], 0.15));
+    scene.trunks.push(Trunk::new([6.0, 4.1], 0.2));
+    scene.trunks.push(Trunk::new([10.0, 6.2], 0.25));
+    let pose = CameraPose::level(DVec3::new(2.0, 5.0, config.flight.altitude_m), 0.0);
+    (scene, pose)
+}
+
+/// One value of a sweep.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SweepPoint {
+    /// The parameter's value.
+    pub value: f64,
+    /// Mean sharpness over foreground windows (depth < 2 m), averaged over
+    /// the figure's windows.
+    pub foreground_sharpness: f64,
+    /// Mean sharpness over background windows (depth > 6 m).
+    pub background_sharpness: f64,
+    /// `foreground / background`; `None` when the background is exactly 0.
+    pub sharpness_ratio: Option<f64>,
+    /// Mean events per figure window.
+    pub events_per_window: f64,
+    /// Defocus success rate over the sweep's trials, %.
+    pub success_rate_pct: f64,
+    /// Trials flown per value.
+    pub trials: usize,
+}
+
+/// What a sweep produced.
+#[derive(Debug, Clone)]
+pub struct SweepResult {
+    /// The parameter.
+    pub param: SweepParam,
+    /// One point per value.
+    pub points: Vec<SweepPoint>,
+    /// Fig. 2: one row per value, columns rendered | events | sharpness.
+    pub grid: RgbImage,
+}
+
+/// Windows averaged per value for the sharpness ratio (each starts from a
+/// different random steady-state phase).
+pub const FIGURE_WINDOWS: u64 = 8;
+
+/// Look at the figure scene at each value (flying forward at the
+/// configured speed), then fly `set.trials` defocus trials per value
+/// (medium density). `progress` is called once per value done.
+pub fn run_sweep(
+    config: &BlurnavConfig,
+    param: SweepParam,
+    values: &[f64],
+    set: &TrialSetConfig,
+    progress: &(dyn Fn() + Sync),
+) -> Result<SweepResult, ExperimentError> {
+    let mut points = Vec::with_capacity(values.len());
+    let mut rows = Vec::with_capacity(values.len());
+    let mut labels = Vec::with_capacity(values.len());
+    for &value in values {
+        let c = param.apply(config, value)?;
+        let (scene, pose) = figure_scene(&c);
+        let lens = c.camera.clone();
+        // Depth for the foreground/background split (pinhole: same depth).
+        let mut depth_renderer =
+            Renderer::new(&lens, &c.render).map_err(blurnav_eval::EvalError::from)?;
+        depth_renderer.set_dof_mode(DofMode::Pinhole);
+        let mut frame = Frame::new(lens.width_px as usize, lens.height_px as usize);
+        depth_renderer
+            .render(&scene, &pose, &mut frame)
+            .map_err(blurnav_eval::EvalError::from)?;
+        let mut source = EventSource::new(&c, Method::Defocus, lens.clone(), 11)?;
+        let (mut fg_sum, mut bg_sum, mut events) = (0.0, 0.0, 0usize);
+        let mut panels = Vec::new();
+        for k in 0..FIGURE_WINDOWS {
+            let motion = WindowMotion {
+                pose,
+                velocity_mps: DVec3::new(c.perception.forward_speed_mps, 0.0, 0.0),
+                yaw_rate_rad_s: 0.0,
+                t_start_us: k as i64 * 50_000,
+                window_us: c.perception.window_us,
+                window_index: k,
+            };
+            let obs = source.observe(&scene, &motion, (0.0, 0.0))?;
+            events += obs.events_in_window;
+            let snap = source.snapshot();
+            if let Some(map) = snap.map {
+                let (fg, bg) = split_means(map, &frame.depth_m);
+                fg_sum += fg;
+                bg_sum += bg;
+            }
+            if k == 0 {
+                if let Some(l) = snap.luminance {
+                    panels.push(Panel::new("", tone_map_luminance(l)));
+                }
+                if let Some(e) = snap.event_frame {
+                    panels.push(Panel::new(
+                        format!("{} events", obs.events_in_window),
+                        event_frame_to_rgb(e),
+                    ));
+                }
+                if let Some(m) = snap.map {
+                    panels.push(Panel::new("", apply_colormap(m, Colormap::Inferno, None)));
+                }
+            }
+        }
+        rows.push(panels);
+        labels.push(format!("{} = {value}", param.name()));
+        let n = FIGURE_WINDOWS as f64;
+        let (fg, bg) = (fg_sum / n, bg_sum / n);
+        let cases = trial_set(&c, set, Density::Medium)?;
+        let run = run_benchmark(&c, &cases, &[Method::Defocus], &|| {})?;
+        let refs: Vec<_> = run.rows.iter().collect();
+        points.push(SweepPoint {
+            value,
+            foreground_sharpness: fg,
+            background_sharpness: bg,
+            sharpness_ratio: (bg > 0.0).then(|| fg / bg),
+            events_per_window: events as f64 / n,
+            success_rate_pct: success_rate_pct(&refs),
+            trials: run.rows.len(),
+        });
+        progress();
+    }
+    let grid = compose_grid(
+        &rows,
+        &labels,
+        &["rendered", "events (1 window)", "sharpness"],
+    );
+    Ok(SweepResult {
+        param,
+        points,
+        grid,
+    })
+}
+
+/// Mean of `map` over its foreground and background cells, each cell
+/// classified by the depth at its centre on the sensor (cells spread
+/// evenly over the sensor).
+fn split_means(map: &Image<f32>, depth_m: &Image<f32>) -> (f64, f64) {
+    let (mut fg, mut nf, mut bg, mut nb) = (0.0, 0usize, 0.0, 0usize);
+    if map.width == 0 || map.height == 0 {
+        return (0.0, 0.0);
+    }
+    for j in 0..map.height {
+        let y = ((j as f64 + 0.5) * depth_m.height as f64 / map.height as f64) as usize;
+        for i in 0..map.width {
+            let x = ((i as f64 + 0.5) * depth_m.width as f64 / map.width as f64) as usize;
+            let (Some(&z), Some(&v)) = (
+                depth_m.data.get(y * depth_m.width + x),
+                map.data.get(j * map.width + i),
+            ) else {
+                continue;
+            };
+            if z < FOREGROUND_MAX_DEPTH_M {
+                fg += f64::from(v);
+                nf += 1;
+            } else if z > BACKGROUND_MIN_DEPTH_M {
+                bg += f64::from(v);
+                nb += 1;
+            }
+        }
+    }
+    let mean = |s: f64, n: usize| if n > 0 { s / n as f64 } else { 0.0 };
+    (mean(fg, nf), mean(bg, nb))
+}
+
+/// SR vs the parameter and the foreground/background sharpness ratio vs
+/// the parameter, as two line plots.
+pub fn sweep_plots(result: &SweepResult) -> Result<(RgbImage, RgbImage), ExperimentError> {
+    let log_x = matches!(result.param, SweepParam::Aperture | SweepParam::Window);
+    let viz = |figure: &str| {
+        let figure = figure.to_owned();
+        move |source| ExperimentError::Viz { figure, source }
+    };
+    let sr = plot_lines(
+        &LinePlot {
+            title: format!("Defocus success rate vs {}", result.param),
+            x_label: result.param.axis_label().to_owned(),
+            y_label: "success rate (%)".to_owned(),
+            series: vec![Series {
+                label: "defocus".to_owned(),
+                points: result
+                    .points
+                    .iter()
+                    .map(|p| [p.value, p.success_rate_pct])
+                    .collect(),
+            }],
+            log_x,
+        },
+        800,
+        500,
+    )
+    .map_err(viz("sr.png"))?;
+    let ratio = plot_lines(
+        &LinePlot {
+            title: format!("Foreground / background sharpness vs {}", result.param),
+            x_label: result.param.axis_label().to_owned(),
+            y_label: "sharpness ratio (near trunk / far)".to_owned(),
+            series: vec![Series {
+                label: "fg/bg".to_owned(),
+                points: result
+                    .points
+                    .iter()
+                    .map(|p| [p.value, p.sharpness_ratio.unwrap_or(f64::NAN)])
+                    .collect(),
+            }],
+            log_x,
+        },
+        800,
+        500,
+    )
+    .map_err(viz("sharpness_ratio.png"))?;
+    Ok((sr, ratio))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn params_parse_and_apply() {
+        let c = BlurnavConfig::default();
+        for p in SweepParam::ALL {
+            assert_eq!(p.name().parse::<SweepParam>().unwrap(), p);
+            for v in p.default_values() {
+                p.apply(&c, v).unwrap();
+            }
+        }
+        let f = SweepParam::FocalLength.apply(&c, 70.0).unwrap();
+        assert!((f.camera.focal_length_m - 0.07).abs() < 1e-12);
+        assert!(
+            (f.camera.focus_distance_m - 3.0).abs() < 1e-9,
+            "Remark 4: Z_f ∝ f"
+        );
+        assert_eq!(
+            SweepParam::Window
+                .apply(&c, 500.0)
+                .unwrap()
+                .perception
+                .window_us,
+            500
+        );
+        assert!(SweepParam::Aperture.apply(&c, -1.0).is_err());
+        assert!("iso".parse::<SweepParam>().is_err());
+    }
+
+    #[test]
+    fn split_means_follows_depth() {
+        let depth = Image::from_vec(4, 2, vec![1.0, 1.0, 9.0, 9.0, 1.0, 1.0, 4.0, 9.0]).unwrap();
+        let map = Image::from_vec(2, 1, vec![5.0f32, 1.0]).unwrap();
+        // Cell 0 centre → pixel (1, 1): depth 1 (fg); cell 1 → (3, 1): 9 (bg).
+        assert_eq!(split_means(&map, &depth), (5.0, 1.0));
+    }
+}
