@@ -231,6 +231,9 @@ mod tests {
         let mut c = BlurnavConfig::default();
         c.camera.width_px = 64;
         c.camera.height_px = 48;
+        // The default sensor cropped (same 56.25 µm pixels, so the same
+        // in-focus band as at 640×480).
+        c.camera.sensor_width_m = 64.0 * 56.25e-6;
         c
     }
 
@@ -251,40 +254,62 @@ mod tests {
         let mut scene = Scene::empty_room(&c.scene, 1);
         scene.trunks.push(Trunk::new([3.2, 5.0], 0.2)); // surface 1.0 m ahead
         let mut gt = GtDepthSource::new(&c).unwrap();
-        let obs = gt.observe(&scene, &motion(2.0, 0, 0.0), (0.0, 0.0)).unwrap();
+        let obs = gt
+            .observe(&scene, &motion(2.0, 0, 0.0), (0.0, 0.0))
+            .unwrap();
         assert_eq!(obs.events_in_window, 64 * 48);
         assert!(
             obs.command.blocked || obs.command.target_yaw_rad.abs() > 0.1,
             "{:?}",
             obs.command
         );
-        // From 6 m away the same trunk is beyond the band: fly at the goal.
-        let obs = gt.observe(&scene, &motion(-3.0 + 0.2, 1, 0.0), (0.0, 0.0));
-        // (x < 0 is outside the room: the wall is then what is near.)
-        assert!(obs.is_ok());
-        let far = gt.observe(&scene, &motion(0.5, 2, 0.0), (0.05, 0.0)).unwrap();
+        // From 2.5 m away the same trunk is beyond the band: fly at the goal.
+        let far = gt
+            .observe(&scene, &motion(0.5, 2, 0.0), (0.05, 0.0))
+            .unwrap();
         assert!(!far.command.blocked);
-        assert!((far.command.target_yaw_rad - 0.05).abs() < 1e-9, "{:?}", far.command);
+        assert!(
+            (far.command.target_yaw_rad - 0.05).abs() < 1e-9,
+            "{:?}",
+            far.command
+        );
     }
 
     #[test]
     fn flow_without_parallax_flies_the_goal_bearing_then_sees_a_near_trunk() {
-        let c = small();
+        // 160×120 on the full sensor: the flow runs at 40×30.
+        let mut c = BlurnavConfig::default();
+        c.camera.width_px = 160;
+        c.camera.height_px = 120;
         let mut scene = Scene::empty_room(&c.scene, 1);
-        scene.trunks.push(Trunk::new([3.3, 5.25], 0.2));
+        // Surface ~1.1 m away, 0.32 rad left of the heading.
+        scene.trunks.push(Trunk::new([3.3, 5.4], 0.2));
         let mut flow = FlowSource::new(&c).unwrap();
         // First step: no previous frame, no information.
-        let first = flow.observe(&scene, &motion(2.0, 0, 1.5), (0.1, 0.0)).unwrap();
+        let first = flow
+            .observe(&scene, &motion(2.0, 0, 1.5), (0.1, 0.0))
+            .unwrap();
         assert!(!first.command.blocked);
         assert!((first.command.target_yaw_rad - 0.1).abs() < 1e-9);
         // Next step, 7.5 cm further: the near trunk shows parallax.
-        let next = flow.observe(&scene, &motion(2.075, 1, 1.5), (0.1, 0.0)).unwrap();
+        let next = flow
+            .observe(&scene, &motion(2.075, 1, 1.5), (0.1, 0.0))
+            .unwrap();
         let inv = flow.inverse_depth_per_m();
-        let near = inv.data.iter().filter(|v| **v > 1.0 / 1.6653).count();
+        let limit_m = GtDepthObstacles::new(&GtDepthConfig::default(), &c.camera)
+            .unwrap()
+            .near_limit_m();
+        let near = inv
+            .data
+            .iter()
+            .filter(|v| f64::from(**v) > 1.0 / limit_m)
+            .count();
         assert!(near > 0, "no near flow pixels");
         assert!(next.command.target_yaw_rad.is_finite());
         // A skipped window index is not consecutive: back to no information.
-        let skip = flow.observe(&scene, &motion(2.3, 5, 1.5), (0.1, 0.0)).unwrap();
+        let skip = flow
+            .observe(&scene, &motion(2.3, 5, 1.5), (0.1, 0.0))
+            .unwrap();
         assert!((skip.command.target_yaw_rad - 0.1).abs() < 1e-9);
     }
 }

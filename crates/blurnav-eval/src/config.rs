@@ -46,6 +46,27 @@ pub struct TrialConfig {
     /// ~1 px even beside a trunk at 0.5 m, where linear interpolation is
     /// accurate, and rendering is the closed loop's dominant cost.
     pub sensor_subsamples: u32,
+    /// How the emulator's per-pixel reference levels start each window.
+    /// Default `carry`: one emulator follows the whole flight; between
+    /// windows it takes one coarse step to the window's first frame
+    /// (events of that step discarded), so each pixel keeps the hysteresis
+    /// state it would have on a real sensor. `random-phase` resets every
+    /// window to a random steady-state phase (DESIGN §4's fast mode); on
+    /// rendered forest frames it over-counts by about 2× against
+    /// continuous emulation (see blurnav-esim's `tests/rendered.rs`), so
+    /// it is not the default.
+    pub window_start: WindowStart,
+}
+
+/// See [`TrialConfig::window_start`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WindowStart {
+    /// Carry the emulator state across windows (one coarse step between).
+    #[default]
+    Carry,
+    /// Reset every window to a random steady-state reference phase.
+    RandomPhase,
 }
 
 impl Default for TrialConfig {
@@ -60,6 +81,7 @@ impl Default for TrialConfig {
             time_limit_s: 40.0,
             control_rate_hz: 20.0,
             sensor_subsamples: 2,
+            window_start: WindowStart::Carry,
         }
     }
 }

@@ -30,7 +30,7 @@ mod plot;
 mod trial;
 
 pub use baseline::{FlowSource, GtDepthSource};
-pub use config::{BlurnavConfig, TrialConfig};
+pub use config::{BlurnavConfig, TrialConfig, WindowStart};
 pub use demo::{
     DEMO_FRAME_COUNT, DemoProgress, DemoResult, DemoSummary, DemoTiming, percentile_sorted,
     run_demo,

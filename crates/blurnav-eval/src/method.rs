@@ -13,6 +13,7 @@ use blurnav_render::{Frame, Renderer};
 use blurnav_scene::Scene;
 use serde::{Deserialize, Serialize};
 
+use crate::config::WindowStart;
 use crate::{BlurnavConfig, EvalError};
 
 /// A navigation method: what map the shared policy reads (DESIGN §7).
@@ -203,7 +204,12 @@ pub struct EventSource {
     perception: Perception,
     frame: Frame,
     events: EventBuffer,
+    /// Events of the coarse step between windows (carry mode), discarded.
+    between_windows: EventBuffer,
     subsamples: u32,
+    window_start: WindowStart,
+    /// False until the emulator has seen its first frame.
+    emulator_started: bool,
     last_target_px: Option<[f32; 2]>,
 }
 
@@ -226,7 +232,10 @@ impl EventSource {
             perception,
             frame: Frame::new(w, h),
             events: EventBuffer::new(),
+            between_windows: EventBuffer::new(),
             subsamples: config.trial.sensor_subsamples,
+            window_start: config.trial.window_start,
+            emulator_started: false,
             last_target_px: None,
         })
     }
@@ -258,8 +267,30 @@ impl MapSource for EventSource {
             render_us += (rendered - started).as_secs_f64() * 1e6;
             let t_us = motion.t_start_us + dt_us;
             if k == 0 {
-                self.esim
-                    .reset_random_phase(&self.frame.luminance, t_us, motion.window_index)?;
+                match self.window_start {
+                    WindowStart::Carry if self.emulator_started => {
+                        // One coarse step across the gap: the references
+                        // move by whole thresholds as on a real pixel;
+                        // those events belong to no window.
+                        self.between_windows.clear();
+                        self.esim.advance(
+                            &self.frame.luminance,
+                            t_us,
+                            &mut self.between_windows,
+                        )?;
+                    }
+                    WindowStart::Carry => {
+                        self.esim.reset(&self.frame.luminance, t_us)?;
+                    }
+                    WindowStart::RandomPhase => {
+                        self.esim.reset_random_phase(
+                            &self.frame.luminance,
+                            t_us,
+                            motion.window_index,
+                        )?;
+                    }
+                }
+                self.emulator_started = true;
             } else {
                 self.esim
                     .advance(&self.frame.luminance, t_us, &mut self.events)?;

@@ -26,6 +26,18 @@ pub enum IoError {
         /// What is wrong, with the values found.
         reason: String,
     },
+    /// An object of a container format (an HDF5 dataset or group) is
+    /// missing, malformed or of the wrong type; HDF5 libraries report faults
+    /// by object, not by byte offset.
+    #[error("{}: HDF5 object {object}: {reason}", path.display())]
+    Object {
+        /// The file.
+        path: PathBuf,
+        /// The object's path in the file, e.g. `/events/x`.
+        object: String,
+        /// What is wrong, with the values found.
+        reason: String,
+    },
     /// A text line does not parse.
     #[error("{}: line {line}: {reason}", path.display())]
     Line {
@@ -88,6 +100,11 @@ pub(crate) enum Fault {
         line: u64,
         reason: String,
     },
+    #[cfg_attr(not(feature = "hdf5"), allow(dead_code))]
+    Object {
+        object: String,
+        reason: String,
+    },
     Event {
         index: u64,
         reason: String,
@@ -131,6 +148,11 @@ impl Fault {
                 reason,
             },
             Fault::Line { line, reason } => IoError::Line { path, line, reason },
+            Fault::Object { object, reason } => IoError::Object {
+                path,
+                object,
+                reason,
+            },
             Fault::Event { index, reason } => IoError::Unrepresentable {
                 path,
                 index,

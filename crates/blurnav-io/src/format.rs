@@ -88,7 +88,7 @@ impl Format {
         matches!(
             self,
             Format::Aedat4 | Format::Evt2 | Format::Evt3 | Format::Text | Format::Csv | Format::Npy
-        )
+        ) || (cfg!(feature = "hdf5") && self == Format::Hdf5)
     }
 
     /// Tell the format of a file: magic bytes and header first, the

@@ -14,7 +14,7 @@
 //! | DAT (CD / Event2D) | yes | — |
 //! | text `t[s] x y p`, CSV with named columns and time unit | yes | yes |
 //! | npy structured arrays, any field order and dtype | yes | yes (Tonic's layout) |
-//! | HDF5 | not implemented: [`Format::Hdf5`] is detected, then refused | — |
+//! | HDF5 (cargo feature `hdf5`): `/events/{x,y,t,p}` (DSEC, `t_offset`), `/CD/events` compound (Prophesee; not the ECF codec), `/raw_events/{t,x,y,p}`; without the feature [`Format::Hdf5`] is detected, then refused | yes | yes (`/events/{x,y,t,p}`) |
 //!
 //! Every reader is a streaming state machine: [`open`] returns an
 //! [`EventReader`] whose [`next_batch`](EventReader::next_batch) refills the
@@ -48,6 +48,8 @@ mod dat;
 mod error;
 mod evt;
 mod format;
+#[cfg(feature = "hdf5")]
+mod hdf5;
 mod meta;
 mod npy;
 mod reader;
@@ -106,8 +108,10 @@ pub fn create_writer(
         return Err(IoError::Unsupported {
             path: path.to_path_buf(),
             format,
-            reason: "this format is read-only here; writable: aedat4, evt2, evt3, text, csv, npy"
-                .into(),
+            reason:
+                "this format is read-only here (or, for HDF5, built without the `hdf5` feature); \
+                     writable: aedat4, evt2, evt3, text, csv, npy, hdf5 (feature)"
+                    .into(),
         });
     }
     EventWriter::to_sink(writer::file_sink(path)?, format, meta, path)
@@ -183,9 +187,13 @@ pub(crate) fn decoder_for(
         Format::Dat => dat::open(source),
         Format::Aedat4 => aedat4::open(source),
         Format::Aedat2 | Format::Aedat3 => aedat2::open(format, source),
+        #[cfg(feature = "hdf5")]
+        Format::Hdf5 => hdf5::open(source),
+        #[cfg(not(feature = "hdf5"))]
         Format::Hdf5 => Err(Fault::Unsupported {
             format,
-            reason: "HDF5 reading is not implemented in this version of blurnav-io".into(),
+            reason: "HDF5 support is off in this build; rebuild blurnav-io with the `hdf5` feature"
+                .into(),
         }),
     }
 }
@@ -206,6 +214,8 @@ pub(crate) fn encoder_for(
             Aedat4Compression::Lz4,
         )?),
         Format::Evt3 => Box::new(evt::Evt3Encoder::new(sink, meta)?),
+        #[cfg(feature = "hdf5")]
+        Format::Hdf5 => Box::new(hdf5::Hdf5Encoder::new(sink, meta)?),
         f => {
             return Err(Fault::Unsupported {
                 format: f,

@@ -67,6 +67,7 @@ fn check_error(msg: &str, name: &str, what: &str) {
     );
     let located = msg.contains(": byte ")
         || msg.contains(": line ")
+        || msg.contains(": HDF5 object ")
         || msg.contains("cannot tell the format");
     assert!(located, "{what}: error names no byte offset or line: {msg}");
 }
@@ -138,6 +139,8 @@ fn shared_files_survive_truncation_and_bit_flips() {
         ("dat/ncars_tonic.dat", Format::Dat),
         ("text/rpg_17_events.txt", Format::Text),
         ("aedat2/davis240c_header_only.aedat", Format::Aedat2),
+        #[cfg(feature = "hdf5")]
+        ("hdf5/plain_17_events.hdf5", Format::Hdf5),
     ];
     for (k, (name, f)) in files.into_iter().enumerate() {
         let bytes = std::fs::read(dir.join(name)).expect("read");
@@ -156,6 +159,8 @@ fn written_files_survive_truncation_and_bit_flips() {
         Format::Evt3,
         Format::Evt2,
         Format::Aedat4,
+        #[cfg(feature = "hdf5")]
+        Format::Hdf5,
     ]
     .into_iter()
     .enumerate()

@@ -18,7 +18,10 @@ fn saved_fuzz_inputs_never_panic() {
     files.sort();
     for f in &files {
         let bytes = std::fs::read(f).expect("read");
-        for format in ALL_FORMATS.into_iter().filter(|&f| f != Format::Hdf5) {
+        for format in ALL_FORMATS
+            .into_iter()
+            .filter(|&f| f != Format::Hdf5 || cfg!(feature = "hdf5"))
+        {
             let name = Path::new("regression.input");
             let Ok(mut r) = EventReader::from_bytes(bytes.clone(), Some(format), name) else {
                 continue;
@@ -39,7 +42,7 @@ fn saved_fuzz_inputs_never_panic() {
                     Err(e) => {
                         let m = e.to_string();
                         assert!(
-                            m.contains("byte ") || m.contains("line "),
+                            m.contains("byte ") || m.contains("line ") || m.contains("HDF5 object"),
                             "{}: {format}: {m}",
                             f.display()
                         );

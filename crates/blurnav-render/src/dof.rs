@@ -214,17 +214,23 @@ pub(crate) fn gather(
     s.tile_rmin.clear();
     s.tile_rmax.resize(tx * ty, 0.5);
     s.tile_rmin.resize(tx * ty, f32::MAX);
-    for y in 0..h {
-        let row = radius.row(y);
-        for (i, chunk) in row.chunks(TILE).enumerate() {
-            let k = (y / TILE) * tx + i;
-            let (lo, hi) = chunk
-                .iter()
-                .fold((f32::MAX, 0.5f32), |(lo, hi), &r| (lo.min(r), hi.max(r)));
-            s.tile_rmax[k] = s.tile_rmax[k].max(hi);
-            s.tile_rmin[k] = s.tile_rmin[k].min(lo);
-        }
-    }
+    s.tile_rmax
+        .par_chunks_mut(tx)
+        .zip(s.tile_rmin.par_chunks_mut(tx))
+        .zip(radius.data.par_chunks(TILE * w))
+        .for_each(|((rmax, rmin), band)| {
+            for row in band.chunks_exact(w) {
+                for ((hi_t, lo_t), chunk) in
+                    rmax.iter_mut().zip(rmin.iter_mut()).zip(row.chunks(TILE))
+                {
+                    let (lo, hi) = chunk
+                        .iter()
+                        .fold((f32::MAX, 0.5f32), |(lo, hi), &r| (lo.min(r), hi.max(r)));
+                    *hi_t = hi_t.max(hi);
+                    *lo_t = lo_t.min(lo);
+                }
+            }
+        });
     let reach_tiles = ((global_max + 1.0) / TILE as f32).ceil() as isize;
     // Pixel gap between two tiles' rectangles `|di|, |dj|` tiles apart.
     let span = reach_tiles as usize + 1;
@@ -304,8 +310,12 @@ fn disc_prefix(
     // Chord half-widths for |dy| = 0..=rows, interpolated between the two
     // tabulated radii around r (slices: no per-row index arithmetic).
     let (i, f) = chords.locate(r);
-    let lo = chords.data.get(i * chords.stride..i * chords.stride + rows + 1);
-    let hi = chords.data.get((i + 1) * chords.stride..(i + 1) * chords.stride + rows + 1);
+    let lo = chords
+        .data
+        .get(i * chords.stride..i * chords.stride + rows + 1);
+    let hi = chords
+        .data
+        .get((i + 1) * chords.stride..(i + 1) * chords.stride + rows + 1);
     let (Some(lo), Some(hi)) = (lo, hi) else {
         return sharp.data.get(y * w + x).copied().unwrap_or(0.0);
     };
@@ -363,8 +373,10 @@ fn disc_occlusion(
     let (rp, zp) = (radius.data[i], depth.data[i]);
     let zlim = FRONT_RATIO * zp;
     let rw = (reach + 0.5).ceil() as isize;
-    let x0 = (x as isize - rw).max(0) as usize;
-    let x1 = (x as isize + rw).min(w as isize - 1) as usize;
+    // Every sample that can reach p has r_q ≤ reach (the tile plan), so a
+    // tap farther than reach + ½ weighs exactly 0: rows are clipped to that
+    // disc, then padded to whole lanes (the padding taps weigh 0 too).
+    let reach2 = (reach + 0.5) * (reach + 0.5);
     let zfar = zp / FRONT_RATIO;
     // Structure-of-arrays lanes of eight so the compiler vectorises the
     // taps (one scalar accumulator would serialise them); the order of
@@ -388,6 +400,15 @@ fn disc_occlusion(
         }
         let base = yy as usize * w;
         let dy2 = (dy * dy) as f32;
+        if dy2 > reach2 {
+            continue;
+        }
+        let half = (reach2 - dy2).sqrt() as usize; // ≥ 0: truncation is floor
+        let x0 = x.saturating_sub(half);
+        let x1 = (x + half).min(w - 1);
+        let pad = (LANES - (x1 - x0 + 1) % LANES) % LANES;
+        let right = pad.min(w - 1 - x1);
+        let (x0, x1) = (x0.saturating_sub(pad - right), x1 + right);
         let cs = &sharp.data[base + x0..=base + x1];
         let zs = &depth.data[base + x0..=base + x1];
         let rs = &radius.data[base + x0..=base + x1];

@@ -282,7 +282,6 @@ impl Renderer {
 
     /// Pinhole render with an `n × n` regular sub-pixel grid; depth from
     /// the pixel-centre ray.
-    #[inline(never)]
     fn primary(&mut self, view: &View, level: bool, lum: &mut Image<f32>, depth: &mut Image<f32>) {
         let (w, h) = (self.lens.width_px as usize, self.lens.height_px as usize);
         lum.reset(w, h, 0.0);

@@ -179,7 +179,7 @@ impl MipTexture {
 
     /// Trilinear lookup at surface coordinates `(u_m, v_m)` (metres), mip
     /// level `lod` (0 = finest; fractional blends two levels).
-    #[inline]
+    #[inline(always)]
     pub fn sample(&self, u_m: f64, v_m: f64, lod: f64) -> f32 {
         let max_level = (self.levels.len() - 1) as f64;
         let lod = lod.clamp(0.0, max_level);

@@ -137,9 +137,12 @@ impl SceneGeom {
             }
         } else if d.z < 0.0 {
             // The floor lies below z = amplitude, so it cannot be hit before that plane.
-            let t_top = (o.z - self.floor_amp) / -d.z;
+            // (One reciprocal serves every plane distance below: divisions
+            // were a visible share of the per-pixel floor cost.)
+            let inv_down = 1.0 / -d.z;
+            let t_top = (o.z - self.floor_amp) * inv_down;
             if t_top < t_v
-                && let Some(tf) = self.floor_hit(o, d, t_v)
+                && let Some(tf) = self.floor_hit(o, d, inv_down, t_v)
             {
                 return (tf, Surface::Floor);
             }
@@ -153,15 +156,16 @@ impl SceneGeom {
     /// gentle bumps `validate` allows (slope ≤ 0.5; default a = 3 cm,
     /// slope 0.09) the step leaves an error ~a·slope² (0.3 mm by default),
     /// far below a pixel's footprint; both modes share it.
-    fn floor_hit(&self, o: DVec3, d: DVec3, t_max: f64) -> Option<f64> {
+    /// `inv_down` is `1 / −d.z` (> 0).
+    fn floor_hit(&self, o: DVec3, d: DVec3, inv_down: f64, t_max: f64) -> Option<f64> {
         let floor = self.floor.as_ref()?;
         let a = self.floor_amp;
-        let t0 = o.z / -d.z;
+        let t0 = o.z * inv_down;
         if a == 0.0 {
             return (t0 < t_max).then_some(t0);
         }
-        let lo = ((o.z - a) / -d.z).max(0.0);
-        let hi = (o.z + a) / -d.z;
+        let lo = ((o.z - a) * inv_down).max(0.0);
+        let hi = (o.z + a) * inv_down;
         let mut t = t0.clamp(lo, hi);
         {
             let (h, gx, gy) = floor.height_and_gradient(o.x + t * d.x, o.y + t * d.y);

@@ -1,0 +1,556 @@
+//! HDF5 event files (cargo feature `hdf5`), through the pure-Rust
+//! `hdf5-pure` crate so that no libhdf5 is needed to build.
+//!
+//! Layouts read (the first one present wins):
+//! - `/CD/events`: Prophesee's compound records `{x, y, p, t}` (t in µs),
+//!   uncompressed or gzip. Files written with Prophesee's ECF codec (HDF5
+//!   filter 0x8ECF) are refused with an error naming the filter: the codec
+//!   is a proprietary plugin no pure-Rust HDF5 library decodes.
+//! - `/events/{x,y,t,p}`: DSEC's columns, t in µs relative to the scalar
+//!   `/t_offset` (µs) when present.
+//! - `/raw_events/{t,x,y,p}`: columns with t as f64 seconds (rounded to
+//!   the nearest µs).
+//!
+//! Written: `/events/{x u16, y u16, t i64 µs, p u8 0/1}` plus `/t_offset`
+//! (µs, the first event's time; `t` is stored relative to it, as DSEC does),
+//! deflate-compressed in chunks, and root attributes `width`/`height` when
+//! the resolution is known.
+//!
+//! Memory: reading goes through `File::from_source` over the caller's
+//! source, which fetches metadata and chunks on demand; each batch reads one
+//! row window per column, so memory is bounded by the batch and one chunk.
+//! Writing is not streaming: `hdf5-pure`'s `FileBuilder` serializes a whole
+//! file at once, so the encoder holds the events until `finish` (about 13
+//! bytes per event). Its streaming appender (`BufferedAppender`) edits an
+//! existing file on disk by path, which an [`Sink`] is not.
+
+use blurnav_core::EventBuffer;
+use hdf5_pure::{
+    AttrValue, Dataset, Datatype, DatatypeByteOrder, File, FileBuilder, ReadSeekSource,
+};
+
+use crate::error::{FResult, Fault};
+use crate::reader::{Decoder, Fill, Source};
+use crate::writer::{Encoder, Sink};
+use crate::{Format, Metadata};
+
+/// The HDF5 filter id of Prophesee's ECF codec.
+pub(crate) const ECF_FILTER_ID: u16 = 0x8ECF;
+
+/// Deflate chunk length of the written columns, in events.
+const WRITE_CHUNK_EVENTS: u64 = 1 << 16;
+
+/// Reading failed at an object: `hdf5-pure` reports faults by object, not
+/// by a byte offset we could pass on, so the fault names the object.
+fn h5_fault(object: &str, e: impl std::fmt::Display) -> Fault {
+    Fault::Object {
+        object: object.to_string(),
+        reason: e.to_string(),
+    }
+}
+
+/// How to turn one stored scalar into a number.
+#[derive(Debug, Clone, Copy)]
+enum Kind {
+    Int {
+        size: usize,
+        signed: bool,
+        big: bool,
+    },
+    Float {
+        size: usize,
+        big: bool,
+    },
+}
+
+impl Kind {
+    fn of(dt: &Datatype, object: &str) -> FResult<Kind> {
+        let big = |o: &DatatypeByteOrder| matches!(o, DatatypeByteOrder::BigEndian);
+        match dt {
+            Datatype::FixedPoint {
+                size,
+                byte_order,
+                layout,
+            } => Ok(Kind::Int {
+                size: *size as usize,
+                signed: layout.signed,
+                big: big(byte_order),
+            }),
+            // h5py stores numpy bool as an enum {FALSE, TRUE} over int8.
+            Datatype::Enumeration { base_type, .. } => Kind::of(base_type, object),
+            Datatype::BitField {
+                size, byte_order, ..
+            } => Ok(Kind::Int {
+                size: *size as usize,
+                signed: false,
+                big: big(byte_order),
+            }),
+            Datatype::FloatingPoint {
+                size, byte_order, ..
+            } => Ok(Kind::Float {
+                size: *size as usize,
+                big: big(byte_order),
+            }),
+            other => Err(h5_fault(
+                object,
+                format!("datatype {other:?} is not a number"),
+            )),
+        }
+        .and_then(|k| match k {
+            Kind::Int {
+                size: 1 | 2 | 4 | 8,
+                ..
+            }
+            | Kind::Float { size: 4 | 8, .. } => Ok(k),
+            _ => Err(h5_fault(object, format!("unsupported number layout {k:?}"))),
+        })
+    }
+
+    fn size(self) -> usize {
+        match self {
+            Kind::Int { size, .. } | Kind::Float { size, .. } => size,
+        }
+    }
+
+    /// The value at `b[..size]` (the caller checked the length).
+    #[inline]
+    fn get(self, b: &[u8]) -> f64 {
+        let mut a = [0u8; 8];
+        let n = self.size().min(b.len());
+        a[..n].copy_from_slice(&b[..n]);
+        match self {
+            Kind::Int { size, signed, big } => {
+                if big {
+                    a[..size].reverse();
+                }
+                let u = u64::from_le_bytes(a);
+                if signed && size < 8 {
+                    let shift = 64 - 8 * size as u32;
+                    (((u << shift) as i64) >> shift) as f64
+                } else if signed {
+                    u as i64 as f64
+                } else {
+                    u as f64
+                }
+            }
+            Kind::Float { size, big } => {
+                if big {
+                    a[..size].reverse();
+                }
+                if size == 4 {
+                    f64::from(f32::from_le_bytes([a[0], a[1], a[2], a[3]]))
+                } else {
+                    f64::from_le_bytes(a)
+                }
+            }
+        }
+    }
+
+    /// The integer at `b`, exact for 64-bit integers (f64 is not).
+    #[inline]
+    fn get_i64(self, b: &[u8]) -> Option<i64> {
+        match self {
+            Kind::Int {
+                size: 8,
+                signed,
+                big,
+            } => {
+                let mut a = [0u8; 8];
+                a.copy_from_slice(b.get(..8)?);
+                let u = if big {
+                    u64::from_be_bytes(a)
+                } else {
+                    u64::from_le_bytes(a)
+                };
+                if signed {
+                    Some(u as i64)
+                } else {
+                    i64::try_from(u).ok()
+                }
+            }
+            Kind::Int { .. } => Some(self.get(b) as i64),
+            Kind::Float { .. } => {
+                let v = self.get(b);
+                v.is_finite().then_some(v.round() as i64)
+            }
+        }
+    }
+}
+
+/// One event field: which dataset holds it and where in its records.
+struct Column {
+    dataset: usize,
+    offset: usize,
+    kind: Kind,
+    name: String,
+}
+
+/// How time is stored.
+#[derive(Clone, Copy)]
+enum TimeUnit {
+    Micros,
+    Seconds,
+}
+
+struct Hdf5Decoder {
+    // Kept so the datasets' shared file handle outlives them explicitly.
+    _file: File,
+    datasets: Vec<(Dataset, usize, String)>,
+    x: Column,
+    y: Column,
+    t: Column,
+    p: Column,
+    unit: TimeUnit,
+    t_offset_us: i64,
+    rows: u64,
+    next_row: u64,
+}
+
+/// Rows of one dataset (rank 1), checked against the file size so a
+/// corrupt shape cannot make us plan an absurd read.
+fn rows_of(ds: &Dataset, object: &str) -> FResult<u64> {
+    let shape = ds.shape().map_err(|e| h5_fault(object, e))?;
+    match shape.as_slice() {
+        [n] => Ok(*n),
+        other => Err(h5_fault(
+            object,
+            format!("expected a 1-D dataset, shape is {other:?}"),
+        )),
+    }
+}
+
+/// The dataset at `path`, `None` when nothing of that name exists (a
+/// damaged file is an error, not a missing layout).
+fn find(file: &File, path: &str) -> FResult<Option<Dataset>> {
+    match file.dataset(path) {
+        Ok(ds) => Ok(Some(ds)),
+        Err(
+            hdf5_pure::Error::Format(hdf5_pure::FormatError::PathNotFound(_))
+            | hdf5_pure::Error::NotAGroup(_),
+        ) => Ok(None),
+        Err(e) => Err(h5_fault(&format!("/{path}"), e)),
+    }
+}
+
+fn refuse_ecf(ds: &Dataset, object: &str) -> FResult<()> {
+    if ds.filters().contains(&ECF_FILTER_ID) {
+        return Err(Fault::Unsupported {
+            format: Format::Hdf5,
+            reason: format!(
+                "{object} is compressed with Prophesee's ECF codec (HDF5 filter 0x8ECF = {}), \
+                 which blurnav-io cannot decode; convert it with Prophesee's tools \
+                 (e.g. to EVT 3.0 raw or uncompressed HDF5) first",
+                ECF_FILTER_ID
+            ),
+        });
+    }
+    Ok(())
+}
+
+pub(crate) fn open(source: Box<dyn Source>) -> FResult<(Metadata, Box<dyn Decoder>)> {
+    let src = ReadSeekSource::new(source).map_err(|e| h5_fault("/", e))?;
+    let file = File::from_source(src).map_err(|e| h5_fault("/", e))?;
+    let mut meta = Metadata::new(Format::Hdf5);
+    if let Ok(attrs) = file.root().attrs() {
+        let dim = |k: &str| match attrs.get(k) {
+            Some(AttrValue::I64(v)) => u32::try_from(*v).ok(),
+            Some(AttrValue::U64(v)) => u32::try_from(*v).ok(),
+            Some(AttrValue::I32(v)) => u32::try_from(*v).ok(),
+            Some(AttrValue::U32(v)) => Some(*v),
+            _ => None,
+        };
+        meta.width = dim("width");
+        meta.height = dim("height");
+    }
+
+    let mut datasets = Vec::new();
+    let (x, y, t, p, unit, t_offset_us, layout) = if let Some(ds) = find(&file, "CD/events")? {
+        let object = "/CD/events".to_string();
+        refuse_ecf(&ds, &object)?;
+        let Datatype::Compound { members, .. } = ds.datatype().map_err(|e| h5_fault(&object, e))?
+        else {
+            return Err(h5_fault(&object, "expected compound records {x, y, p, t}"));
+        };
+        let field = |name: &str| -> FResult<Column> {
+            let m = members
+                .iter()
+                .find(|m| m.name == name)
+                .ok_or_else(|| h5_fault(&object, format!("compound has no field {name:?}")))?;
+            Ok(Column {
+                dataset: 0,
+                offset: usize::try_from(m.byte_offset)
+                    .map_err(|_| h5_fault(&object, "field offset out of range"))?,
+                kind: Kind::of(&m.datatype, &format!("{object}.{name}"))?,
+                name: format!("{object}.{name}"),
+            })
+        };
+        let cols = (field("x")?, field("y")?, field("t")?, field("p")?);
+        let elem = ds.element_size().map_err(|e| h5_fault(&object, e))? as usize;
+        datasets.push((ds, elem, object));
+        (
+            cols.0,
+            cols.1,
+            cols.2,
+            cols.3,
+            TimeUnit::Micros,
+            0,
+            "/CD/events",
+        )
+    } else {
+        let (group, unit, layout) = if find(&file, "events/x")?.is_some() {
+            ("events", TimeUnit::Micros, "/events/{x,y,t,p}")
+        } else if find(&file, "raw_events/x")?.is_some() {
+            ("raw_events", TimeUnit::Seconds, "/raw_events/{t,x,y,p}")
+        } else {
+            return Err(Fault::Unsupported {
+                format: Format::Hdf5,
+                reason: "no event layout found: expected /CD/events, /events/{x,y,t,p} \
+                         or /raw_events/{t,x,y,p}"
+                    .into(),
+            });
+        };
+        let mut col = |name: &str| -> FResult<Column> {
+            let object = format!("/{group}/{name}");
+            let ds = file
+                .dataset(&format!("{group}/{name}"))
+                .map_err(|e| h5_fault(&object, e))?;
+            refuse_ecf(&ds, &object)?;
+            let dt = ds.datatype().map_err(|e| h5_fault(&object, e))?;
+            let kind = Kind::of(&dt, &object)?;
+            let elem = ds.element_size().map_err(|e| h5_fault(&object, e))? as usize;
+            if elem != kind.size() {
+                return Err(h5_fault(
+                    &object,
+                    format!("element size {elem} does not match its datatype"),
+                ));
+            }
+            datasets.push((ds, elem, object.clone()));
+            Ok(Column {
+                dataset: datasets.len() - 1,
+                offset: 0,
+                kind,
+                name: object,
+            })
+        };
+        let (x, y, t, p) = (col("x")?, col("y")?, col("t")?, col("p")?);
+        let t_offset_us = match find(&file, "t_offset")? {
+            Some(ds) if matches!(unit, TimeUnit::Micros) => {
+                let v = ds.read_i64().map_err(|e| h5_fault("/t_offset", e))?;
+                match v.as_slice() {
+                    [o] => *o,
+                    other => {
+                        return Err(h5_fault(
+                            "/t_offset",
+                            format!("expected one value, found {}", other.len()),
+                        ));
+                    }
+                }
+            }
+            _ => 0,
+        };
+        (x, y, t, p, unit, t_offset_us, layout)
+    };
+    let mut rows = None;
+    for (ds, elem, object) in &datasets {
+        let n = rows_of(ds, object)?;
+        if *elem == 0 {
+            return Err(h5_fault(object, "element size 0"));
+        }
+        match rows {
+            None => rows = Some(n),
+            Some(r) if r != n => {
+                return Err(h5_fault(
+                    object,
+                    format!("has {n} rows where the other columns have {r}"),
+                ));
+            }
+            Some(_) => {}
+        }
+    }
+    for c in [&x, &y, &t, &p] {
+        let elem = datasets.get(c.dataset).map_or(0, |d| d.1);
+        if c.offset + c.kind.size() > elem {
+            return Err(h5_fault(
+                &c.name,
+                format!(
+                    "field at byte {} ({} bytes) lies outside the {elem}-byte record",
+                    c.offset,
+                    c.kind.size()
+                ),
+            ));
+        }
+    }
+    let rows = rows.unwrap_or(0);
+    meta.event_count = Some(rows);
+    meta.header.push(("layout".into(), layout.into()));
+    if t_offset_us != 0 {
+        meta.header
+            .push(("t_offset".into(), format!("{t_offset_us} us")));
+    }
+    Ok((
+        meta,
+        Box::new(Hdf5Decoder {
+            _file: file,
+            datasets,
+            x,
+            y,
+            t,
+            p,
+            unit,
+            t_offset_us,
+            rows,
+            next_row: 0,
+        }),
+    ))
+}
+
+impl Decoder for Hdf5Decoder {
+    fn decode(&mut self, out: &mut EventBuffer, max: usize) -> FResult<bool> {
+        let n = (self.rows - self.next_row).min(max.max(1) as u64);
+        if n == 0 {
+            return Ok(false);
+        }
+        let start = self.next_row;
+        let mut raws = Vec::with_capacity(self.datasets.len());
+        for (ds, elem, object) in &self.datasets {
+            let raw = ds
+                .read_raw_rows(start, n)
+                .map_err(|e| h5_fault(object, format!("rows {start}..{}: {e}", start + n)))?;
+            if raw.len() as u64 != n * *elem as u64 {
+                return Err(h5_fault(
+                    object,
+                    format!(
+                        "rows {start}..{}: got {} bytes, expected {}",
+                        start + n,
+                        raw.len(),
+                        n * *elem as u64
+                    ),
+                ));
+            }
+            raws.push((raw, *elem));
+        }
+        let field = |c: &Column, i: usize| -> &[u8] {
+            let (raw, elem) = &raws[c.dataset];
+            let at = i * elem + c.offset;
+            raw.get(at..at + c.kind.size()).unwrap_or(&[])
+        };
+        let coord = |c: &Column, i: usize| -> FResult<u16> {
+            let v = c.kind.get_i64(field(c, i));
+            v.and_then(|v| u16::try_from(v).ok()).ok_or_else(|| {
+                h5_fault(
+                    &c.name,
+                    format!(
+                        "row {}: coordinate {} outside 0..=65535",
+                        start + i as u64,
+                        c.kind.get(field(c, i))
+                    ),
+                )
+            })
+        };
+        let mut fill = Fill::new(out);
+        fill.ensure(n as usize);
+        for i in 0..n as usize {
+            let x = coord(&self.x, i)?;
+            let y = coord(&self.y, i)?;
+            let tb = field(&self.t, i);
+            let t_us = match self.unit {
+                TimeUnit::Micros => self
+                    .t
+                    .kind
+                    .get_i64(tb)
+                    .and_then(|t| t.checked_add(self.t_offset_us)),
+                TimeUnit::Seconds => {
+                    let s = self.t.kind.get(tb) * 1e6;
+                    (s.is_finite() && s.abs() < 9.0e18).then_some(s.round() as i64)
+                }
+            }
+            .ok_or_else(|| {
+                h5_fault(
+                    &self.t.name,
+                    format!("row {}: timestamp out of range", start + i as u64),
+                )
+            })?;
+            // Polarity: ON is 1 (or any positive value); OFF is 0 or -1.
+            let on = self.p.kind.get(field(&self.p, i)) > 0.0;
+            fill.put(t_us, x, y, on);
+        }
+        drop(fill);
+        self.next_row += n;
+        Ok(self.next_row < self.rows)
+    }
+}
+
+/// Buffers the events and writes the file on `finish` (see the module doc).
+pub(crate) struct Hdf5Encoder {
+    sink: Box<dyn Sink>,
+    width: Option<u32>,
+    height: Option<u32>,
+    events: EventBuffer,
+    done: bool,
+}
+
+impl Hdf5Encoder {
+    pub(crate) fn new(sink: Box<dyn Sink>, meta: &Metadata) -> FResult<Self> {
+        Ok(Hdf5Encoder {
+            sink,
+            width: meta.width,
+            height: meta.height,
+            events: EventBuffer::new(),
+            done: false,
+        })
+    }
+}
+
+impl Encoder for Hdf5Encoder {
+    fn write(&mut self, events: &EventBuffer) -> FResult<()> {
+        self.events.extend_from(events);
+        Ok(())
+    }
+
+    fn finish(&mut self) -> FResult<()> {
+        if self.done {
+            return Ok(());
+        }
+        self.done = true;
+        let ev = std::mem::take(&mut self.events);
+        let t_offset_us = ev.t_us.first().copied().unwrap_or(0);
+        let mut t_rel = Vec::with_capacity(ev.len());
+        for (i, &t) in ev.t_us.iter().enumerate() {
+            t_rel.push(t.checked_sub(t_offset_us).ok_or_else(|| {
+                Fault::event(
+                    i as u64,
+                    format!("t = {t} µs minus t_offset {t_offset_us} µs overflows i64"),
+                )
+            })?);
+        }
+        let p: Vec<u8> = ev.on.iter().map(|&on| u8::from(on)).collect();
+        let n = ev.len() as u64;
+        let chunk = WRITE_CHUNK_EVENTS.min(n).max(1);
+
+        let mut fb = FileBuilder::new();
+        let mut g = fb.create_group("events");
+        let col = |b: &mut hdf5_pure::DatasetBuilder| {
+            if n > 0 {
+                b.with_chunks(&[chunk]).with_deflate(4);
+            }
+        };
+        col(g.create_dataset("x").with_u16_data(&ev.x));
+        col(g.create_dataset("y").with_u16_data(&ev.y));
+        col(g.create_dataset("t").with_i64_data(&t_rel));
+        col(g.create_dataset("p").with_u8_data(&p));
+        fb.add_group(g.finish());
+        fb.create_dataset("t_offset")
+            .with_i64_data(&[t_offset_us])
+            .with_shape(&[]);
+        if let (Some(w), Some(h)) = (self.width, self.height) {
+            fb.set_attr("width", AttrValue::I64(i64::from(w)));
+            fb.set_attr("height", AttrValue::I64(i64::from(h)));
+        }
+        let bytes = fb
+            .finish()
+            .map_err(|e| h5_fault("/", format!("serializing the file failed: {e}")))?;
+        self.sink.write_all(&bytes)?;
+        self.sink.flush()?;
+        Ok(())
+    }
+}

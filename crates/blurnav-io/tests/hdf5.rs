@@ -1,0 +1,224 @@
+//! HDF5 (feature `hdf5`): the shared `/raw_events` file against its text
+//! twin, the `/events/{x,y,t,p}` round trip, and the refusals.
+#![cfg(feature = "hdf5")]
+
+mod common;
+
+use blurnav_core::EventBuffer;
+use blurnav_io::{EventReader, Format, IoError, Metadata};
+
+#[test]
+fn shared_raw_events_file_matches_its_text_twin_with_x_y_swapped() {
+    let Some(dir) = common::shared_data() else {
+        return;
+    };
+    let h5 = dir.join("hdf5/plain_17_events.hdf5");
+    let txt = dir.join("text/rpg_17_events.txt");
+    if !h5.is_file() || !txt.is_file() {
+        eprintln!("skipping: {} or {} is absent", h5.display(), txt.display());
+        return;
+    }
+    assert_eq!(blurnav_io::Format::detect(&h5).unwrap(), Format::Hdf5);
+    let (meta, from_h5) = blurnav_io::read_all(&h5, None).unwrap();
+    assert_eq!(meta.format, Format::Hdf5);
+    assert_eq!(meta.event_count, Some(17));
+    assert_eq!(meta.header_value("layout"), Some("/raw_events/{t,x,y,p}"));
+    let (_, from_txt) = blurnav_io::read_all(&txt, None).unwrap();
+    assert_eq!(from_h5.len(), 17);
+    // The data README: this file's x and y are the text file's y and x.
+    assert_eq!(from_h5.t_us, from_txt.t_us);
+    assert_eq!(from_h5.x, from_txt.y);
+    assert_eq!(from_h5.y, from_txt.x);
+    assert_eq!(from_h5.on, from_txt.on);
+    // expected.json's figures for the text file, read through the swap.
+    let sum_x: u64 = from_h5.y.iter().map(|&v| u64::from(v)).sum();
+    let sum_y: u64 = from_h5.x.iter().map(|&v| u64::from(v)).sum();
+    assert_eq!((sum_x, sum_y), (1801, 1103));
+    assert_eq!(from_h5.t_us.first(), Some(&0));
+    assert_eq!(from_h5.t_us.last(), Some(&5748));
+    assert!(from_h5.on.iter().all(|&on| !on));
+}
+
+#[test]
+fn events_layout_round_trips_with_metadata_in_small_batches() {
+    let events = common::synthetic(70_000, 640, 480, 7);
+    let meta = Metadata::new(Format::Hdf5).with_resolution(640, 480);
+    let bytes = blurnav_io::encode_to_vec(Format::Hdf5, &meta, &events).unwrap();
+    let mut r = EventReader::from_bytes(bytes, None, std::path::Path::new("rt.h5")).unwrap();
+    assert_eq!(r.metadata().format, Format::Hdf5);
+    assert_eq!(r.metadata().resolution(), Some((640, 480)));
+    assert_eq!(r.metadata().event_count, Some(70_000));
+    r.set_batch_events(10_007);
+    let mut back = EventBuffer::new();
+    let mut batch = EventBuffer::new();
+    let mut batches = 0;
+    while r.next_batch(&mut batch).unwrap() {
+        assert!(batch.len() <= 10_007);
+        back.extend_from(&batch);
+        batches += 1;
+    }
+    assert_eq!(batches, 7);
+    assert_eq!(back, events);
+}
+
+#[test]
+fn empty_recording_round_trips() {
+    let meta = Metadata::new(Format::Hdf5);
+    let bytes = blurnav_io::encode_to_vec(Format::Hdf5, &meta, &EventBuffer::new()).unwrap();
+    let mut r =
+        EventReader::from_bytes(bytes, Some(Format::Hdf5), std::path::Path::new("e.h5")).unwrap();
+    let mut out = EventBuffer::new();
+    r.read_to_end(&mut out).unwrap();
+    assert!(out.is_empty());
+    assert_eq!(r.metadata().resolution(), None);
+}
+
+#[test]
+fn converts_to_and_from_evt3_and_file_paths() {
+    let dir = tempfile::tempdir().unwrap();
+    let events = common::synthetic(5_000, 320, 240, 3);
+    let meta = Metadata::new(Format::Evt3).with_resolution(320, 240);
+    let h5 = dir.path().join("a.h5");
+    blurnav_io::write_all(&h5, None, &meta, &events).unwrap();
+    let (m, read) = blurnav_io::read_all(&h5, None).unwrap();
+    assert_eq!(m.format, Format::Hdf5);
+    assert_eq!(read, events);
+    let raw = dir.path().join("a.raw");
+    blurnav_io::write_all(&raw, None, &m, &read).unwrap();
+    assert_eq!(blurnav_io::read_all(&raw, None).unwrap().1, events);
+}
+
+#[test]
+fn file_without_an_event_layout_is_refused_by_name() {
+    let mut fb = hdf5_pure::FileBuilder::new();
+    fb.create_dataset("images").with_u8_data(&[1, 2, 3]);
+    let bytes = fb.finish().unwrap();
+    let err = EventReader::from_bytes(bytes, None, std::path::Path::new("img.h5")).unwrap_err();
+    let msg = err.to_string();
+    assert!(matches!(err, IoError::Unsupported { .. }), "{msg}");
+    assert!(
+        msg.contains("img.h5") && msg.contains("/CD/events"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn mismatched_column_lengths_are_an_error_naming_the_column() {
+    let mut fb = hdf5_pure::FileBuilder::new();
+    let mut g = fb.create_group("events");
+    g.create_dataset("x").with_u16_data(&[1, 2, 3]);
+    g.create_dataset("y").with_u16_data(&[1, 2, 3]);
+    g.create_dataset("t").with_i64_data(&[1, 2]);
+    g.create_dataset("p").with_u8_data(&[1, 0, 1]);
+    fb.add_group(g.finish());
+    let bytes = fb.finish().unwrap();
+    let err = EventReader::from_bytes(bytes, None, std::path::Path::new("bad.h5")).unwrap_err();
+    let msg = err.to_string();
+    assert!(msg.contains("bad.h5") && msg.contains("/events/t"), "{msg}");
+}
+
+#[test]
+fn out_of_range_coordinate_is_an_error_not_a_wrap() {
+    let mut fb = hdf5_pure::FileBuilder::new();
+    let mut g = fb.create_group("events");
+    g.create_dataset("x").with_i64_data(&[1, 70_000]);
+    g.create_dataset("y").with_i64_data(&[1, 2]);
+    g.create_dataset("t").with_i64_data(&[1, 2]);
+    g.create_dataset("p").with_i64_data(&[-1, 1]);
+    fb.add_group(g.finish());
+    let bytes = fb.finish().unwrap();
+    let mut r = EventReader::from_bytes(bytes, None, std::path::Path::new("x.h5")).unwrap();
+    let mut out = EventBuffer::new();
+    let msg = r.read_to_end(&mut out).unwrap_err().to_string();
+    assert!(
+        msg.contains("/events/x") && msg.contains("row 1") && msg.contains("70000"),
+        "{msg}"
+    );
+}
+
+/// Prophesee's `/CD/events` record: x u16 @0, y u16 @2, p i16 @4, t i64 @8.
+fn prophesee_file(recs: &[(u16, u16, i16, i64)], deflate: bool) -> Vec<u8> {
+    let dt = hdf5_pure::CompoundTypeBuilder::with_size(16)
+        .u16_field("x", 0)
+        .u16_field("y", 2)
+        .i16_field("p", 4)
+        .i64_field("t", 8)
+        .build()
+        .expect("compound type");
+    let mut raw = Vec::new();
+    for &(x, y, p, t) in recs {
+        raw.extend_from_slice(&x.to_le_bytes());
+        raw.extend_from_slice(&y.to_le_bytes());
+        raw.extend_from_slice(&p.to_le_bytes());
+        raw.extend_from_slice(&[0, 0]);
+        raw.extend_from_slice(&t.to_le_bytes());
+    }
+    let mut fb = hdf5_pure::FileBuilder::new();
+    let mut g = fb.create_group("CD");
+    let d = g.create_dataset("events");
+    d.with_compound_data(dt, raw, recs.len() as u64);
+    if deflate {
+        d.with_chunks(&[2]).with_deflate(6);
+    }
+    fb.add_group(g.finish());
+    fb.finish().expect("serialize")
+}
+
+#[test]
+fn prophesee_compound_layout_plain_and_gzip() {
+    let recs = [
+        (10u16, 20u16, 1i16, 100i64),
+        (11, 21, 0, 150),
+        (639, 479, 1, 2_000_000),
+    ];
+    for deflate in [false, true] {
+        let bytes = prophesee_file(&recs, deflate);
+        let (_, got) = {
+            let mut r =
+                EventReader::from_bytes(bytes, None, std::path::Path::new("cd.h5")).unwrap();
+            assert_eq!(r.metadata().header_value("layout"), Some("/CD/events"));
+            let mut out = EventBuffer::new();
+            r.read_to_end(&mut out).unwrap();
+            ((), out)
+        };
+        assert_eq!(got.t_us, vec![100, 150, 2_000_000], "deflate {deflate}");
+        assert_eq!(got.x, vec![10, 11, 639]);
+        assert_eq!(got.y, vec![20, 21, 479]);
+        assert_eq!(got.on, vec![true, false, true]);
+    }
+}
+
+#[test]
+fn compound_without_the_named_fields_is_refused_by_field() {
+    let recs = [(10u16, 20u16, 1i16, 100i64)];
+    let mut fb = hdf5_pure::FileBuilder::new();
+    let mut g = fb.create_group("CD");
+    g.create_dataset("events")
+        .with_compound_values(&recs)
+        .unwrap();
+    fb.add_group(g.finish());
+    let bytes = fb.finish().unwrap();
+    // with_compound_values names the fields "0".."3".
+    let err = EventReader::from_bytes(bytes, None, std::path::Path::new("cd.h5")).unwrap_err();
+    let msg = err.to_string();
+    assert!(msg.contains("/CD/events") && msg.contains("\"x\""), "{msg}");
+}
+
+#[test]
+fn every_truncation_of_a_written_file_is_an_error_or_valid_events_never_a_panic() {
+    let events = common::synthetic(300, 64, 48, 11);
+    let meta = Metadata::new(Format::Hdf5).with_resolution(64, 48);
+    let bytes = blurnav_io::encode_to_vec(Format::Hdf5, &meta, &events).unwrap();
+    let step = (bytes.len() / 200).max(1);
+    for cut in (0..bytes.len()).step_by(step) {
+        let head = bytes[..cut].to_vec();
+        if let Ok(mut r) =
+            EventReader::from_bytes(head, Some(Format::Hdf5), std::path::Path::new("cut.h5"))
+        {
+            let mut out = EventBuffer::new();
+            if r.read_to_end(&mut out).is_ok() {
+                assert!(out.len() <= events.len());
+            }
+        }
+    }
+}
