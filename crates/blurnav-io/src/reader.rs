@@ -350,6 +350,10 @@ pub(crate) fn read_percent_header(chunks: &mut Chunks) -> FResult<(Vec<(String, 
 /// (zero-filled) and written by index, then cut to the events written.
 /// Pushing four `Vec`s per event costs a capacity check and a length store
 /// each; this keeps the decoders' inner loops to plain stores.
+/// Events zero-filled ahead of the writer at a time (53 KB of columns:
+/// stays in L2 until the decoder overwrites it).
+const FILL_STEP_EVENTS: usize = 4096;
+
 pub(crate) struct Fill<'a> {
     out: &'a mut EventBuffer,
     len: usize,
@@ -368,11 +372,17 @@ impl<'a> Fill<'a> {
     }
 
     /// Make room for `extra` more events.
+    ///
+    /// The columns grow by a fixed step past what is written, not by
+    /// doubling their length: `Drop` cuts them back, so every new `Fill`
+    /// would otherwise zero-fill as many events again as the batch already
+    /// holds (callgrind showed that memset at over half of EVT 3.0's
+    /// instructions). `resize` still grows the capacity geometrically.
     #[inline]
     pub(crate) fn ensure(&mut self, extra: usize) {
         let need = self.len + extra;
         if need > self.out.t_us.len() {
-            let new = need.max(self.out.t_us.len() * 2).max(4096);
+            let new = need.max(self.len + FILL_STEP_EVENTS);
             self.out.t_us.resize(new, 0);
             self.out.x.resize(new, 0);
             self.out.y.resize(new, 0);

@@ -7,7 +7,7 @@ use blurnav_core::EventBuffer;
 use super::flatbuf::{self, Buf, PacketEntry};
 use super::{Aedat4Compression, MAX_PACKET_BYTES, xml};
 use crate::error::{FResult, Fault};
-use crate::reader::{Decoder, Fill, Source};
+use crate::reader::{Decoder, Source};
 use crate::{Format, Metadata};
 
 const MAGIC: &[u8; 14] = b"#!AER-DAT4.0\r\n";
@@ -21,7 +21,10 @@ struct Aedat4Decoder {
     compression: Aedat4Compression,
     event_stream: Option<i32>,
     payload: Vec<u8>,
+    /// Decompressed packet: `plain[..plain_len]` (the LZ4 path reuses the
+    /// buffer's length; bytes past `plain_len` are stale).
     plain: Vec<u8>,
+    plain_len: usize,
     zstd: Option<zstd::bulk::Decompressor<'static>>,
     /// Event-stream packets from the data table, by byte offset.
     table: Vec<PacketEntry>,
@@ -107,6 +110,7 @@ pub(crate) fn open(src: Box<dyn Source>) -> FResult<(Metadata, Box<dyn Decoder>)
         event_stream: ev.map(|s| s.id),
         payload: Vec::new(),
         plain: Vec::new(),
+        plain_len: 0,
         zstd: None,
         table: Vec::new(),
         window: None,
@@ -155,7 +159,7 @@ impl Aedat4Decoder {
             .read_exact(&mut raw)
             .map_err(truncated(at, "data table"))?;
         let r = self.decompress(&raw, at).and_then(|()| {
-            let body = size_prefixed(&self.plain)
+            let body = size_prefixed(&self.plain[..self.plain_len])
                 .map_err(|r| Fault::byte(at, format!("data table: {r}")))?;
             flatbuf::read_data_table(body).map_err(|r| Fault::byte(at, format!("data table: {r}")))
         });
@@ -165,13 +169,21 @@ impl Aedat4Decoder {
 
     /// Decompress `raw` (a packet payload at file offset `at`) into `self.plain`.
     fn decompress(&mut self, raw: &[u8], at: u64) -> FResult<()> {
-        self.plain.clear();
         let limit = MAX_PACKET_BYTES as u64 + 1;
+        let lz4 = matches!(
+            self.compression,
+            Aedat4Compression::Lz4 | Aedat4Compression::Lz4High
+        );
+        self.plain_len = 0;
+        if !lz4 {
+            self.plain.clear();
+        }
         match self.compression {
             Aedat4Compression::None => self.plain.extend_from_slice(raw),
             Aedat4Compression::Lz4 | Aedat4Compression::Lz4High => {
-                super::lz4::decompress_frame(raw, &mut self.plain, MAX_PACKET_BYTES)
+                let (_, n) = super::lz4::decompress_frame(raw, &mut self.plain, MAX_PACKET_BYTES)
                     .map_err(|e| Fault::byte(at, format!("LZ4 frame: {e}")))?;
+                self.plain_len = n;
             }
             Aedat4Compression::Zstd | Aedat4Compression::ZstdHigh => {
                 let size = zstd::zstd_safe::get_frame_content_size(raw)
@@ -204,7 +216,10 @@ impl Aedat4Decoder {
                 }
             }
         }
-        if self.plain.len() > MAX_PACKET_BYTES {
+        if !lz4 {
+            self.plain_len = self.plain.len();
+        }
+        if self.plain_len > MAX_PACKET_BYTES {
             return Err(Fault::byte(
                 at,
                 format!("packet decompresses to more than {MAX_PACKET_BYTES} bytes"),
@@ -234,21 +249,29 @@ impl Aedat4Decoder {
         let r = self.undelivered.clone();
         let n = (r.len() / 16).min(max);
         let end = r.start + 16 * n;
-        let mut fill = Fill::new(out);
-        fill.ensure(n);
-        for e in self.plain[r.start..end].chunks_exact(16) {
+        // DV's 16-byte records: t i64, x i16, y i16, polarity u8, padding.
+        // Fixed-size arrays and `extend` over exact-size iterators give
+        // loops without bounds or capacity checks, one column at a time.
+        let (recs, _) = self.plain[r.start..end].as_chunks::<16>();
+        if let Some(e) = recs.iter().find(|e| e[9] & 0x80 != 0 || e[11] & 0x80 != 0) {
             let t = i64::from_le_bytes([e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7]]);
             let x = i16::from_le_bytes([e[8], e[9]]);
             let y = i16::from_le_bytes([e[10], e[11]]);
-            if x < 0 || y < 0 {
-                self.undelivered = 0..0;
-                return Err(Fault::byte(
-                    self.packet_at,
-                    format!("event packet: event at t = {t} has negative coordinates ({x}, {y})"),
-                ));
-            }
-            fill.put(t, x as u16, y as u16, e[12] != 0);
+            self.undelivered = 0..0;
+            return Err(Fault::byte(
+                self.packet_at,
+                format!("event packet: event at t = {t} has negative coordinates ({x}, {y})"),
+            ));
         }
+        out.t_us.extend(
+            recs.iter()
+                .map(|e| i64::from_le_bytes([e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7]])),
+        );
+        out.x
+            .extend(recs.iter().map(|e| u16::from_le_bytes([e[8], e[9]])));
+        out.y
+            .extend(recs.iter().map(|e| u16::from_le_bytes([e[10], e[11]])));
+        out.on.extend(recs.iter().map(|e| e[12] != 0));
         self.undelivered = end..r.end;
         Ok(())
     }
@@ -316,7 +339,7 @@ impl Decoder for Aedat4Decoder {
             self.payload = raw;
             r?;
             let bad = |r: String| Fault::byte(at + 8, format!("event packet: {r}"));
-            let body = size_prefixed(&self.plain).map_err(bad)?;
+            let body = size_prefixed(&self.plain[..self.plain_len]).map_err(bad)?;
             let fb = Buf(body);
             let root = fb.root(Some(b"EVTS")).map_err(bad)?;
             let Some(field) = fb.field(root, 0).map_err(bad)? else {

@@ -11,13 +11,19 @@
 const MAGIC: u32 = 0x184D_2204;
 const WINDOW: usize = 64 * 1024;
 
-/// Decompress one LZ4 frame from `src` and append it to `out`, refusing to
-/// grow `out` past `limit` bytes. Returns the bytes of `src` used.
+/// Decompress one LZ4 frame from `src` into `out[..produced]`, refusing to
+/// produce more than `limit` bytes. Returns `(bytes of src used, produced)`.
+///
+/// `out` is a reused scratch buffer: its length only grows (to the largest
+/// frame seen plus one block) and bytes past `produced` are stale. Keeping
+/// the length avoids zero-filling a whole block (64 KiB to 4 MiB) before
+/// every block decode, which the safe `decompress_into` API would otherwise
+/// need, and which cost as much as the decode itself.
 pub(crate) fn decompress_frame(
     src: &[u8],
     out: &mut Vec<u8>,
     limit: usize,
-) -> Result<usize, String> {
+) -> Result<(usize, usize), String> {
     let rd = |at: usize, n: usize| {
         src.get(at..at + n)
             .ok_or_else(|| format!("frame truncated at byte {at}"))
@@ -44,7 +50,12 @@ pub(crate) fn decompress_frame(
         m => return Err(format!("bad LZ4 block size code {m}")),
     };
     let mut at = 6 + if content_size { 8 } else { 0 } + if dict_id { 4 } else { 0 } + 1; // + header checksum
-    let start = out.len();
+    let grow = |out: &mut Vec<u8>, need: usize| {
+        if out.len() < need {
+            out.resize(need, 0);
+        }
+    };
+    let mut pos = 0usize;
     loop {
         let word = u32::from_le_bytes(rd(at, 4)?.try_into().map_err(|_| "short")?);
         at += 4;
@@ -63,25 +74,27 @@ pub(crate) fn decompress_frame(
         if block_checksum {
             at += 4;
         }
-        let pos = out.len();
         if pos >= limit {
             return Err(format!("LZ4 frame decompresses past {limit} bytes"));
         }
         if raw {
-            out.extend_from_slice(block);
+            grow(out, pos + len);
+            out[pos..pos + len].copy_from_slice(block);
+            pos += len;
             continue;
         }
-        out.resize(pos + max_block, 0);
-        let (history, dst) = out.split_at_mut(pos);
-        let n = if independent || pos == start {
+        grow(out, pos + max_block);
+        let (history, rest) = out.split_at_mut(pos);
+        let dst = &mut rest[..max_block];
+        let n = if independent || pos == 0 {
             lz4_flex::block::decompress_into(block, dst)
         } else {
-            let dict = &history[start.max(pos.saturating_sub(WINDOW))..];
+            let dict = &history[pos.saturating_sub(WINDOW)..];
             lz4_flex::block::decompress_into_with_dict(block, dst, dict)
         }
         .map_err(|e| format!("LZ4 block: {e}"))?;
-        out.truncate(pos + n);
-        if out.len() > limit {
+        pos += n;
+        if pos > limit {
             return Err(format!("LZ4 frame decompresses past {limit} bytes"));
         }
     }
@@ -91,7 +104,7 @@ pub(crate) fn decompress_frame(
     if at > src.len() {
         return Err("frame truncated in its checksum".into());
     }
-    Ok(at)
+    Ok((at, pos))
 }
 
 #[cfg(test)]
@@ -107,10 +120,13 @@ mod tests {
         let mut enc = lz4_flex::frame::FrameEncoder::new(Vec::new());
         enc.write_all(&data).expect("write");
         let frame = enc.finish().expect("finish");
-        let mut out = Vec::new();
-        let used = decompress_frame(&frame, &mut out, 1 << 24).expect("decode");
+        // Stale bytes in a reused buffer must not leak into the result.
+        let mut out = vec![0xAA; 5 << 20];
+        let (used, n) = decompress_frame(&frame, &mut out, 1 << 24).expect("decode");
         assert_eq!(used, frame.len());
-        assert_eq!(out, data);
+        assert_eq!(&out[..n], &data[..]);
+        let (_, n2) = decompress_frame(&frame, &mut out, 1 << 24).expect("again");
+        assert_eq!(&out[..n2], &data[..]);
         assert!(decompress_frame(&frame, &mut Vec::new(), 1000).is_err());
         assert!(decompress_frame(&frame[..frame.len() - 9], &mut Vec::new(), 1 << 24).is_err());
     }
