@@ -6,7 +6,7 @@ use std::fmt;
 use std::str::FromStr;
 
 use blurnav_core::{CameraPose, DVec3, Image};
-use blurnav_eval::{BlurnavConfig, EventSource, MapSource, Method, WindowMotion};
+use blurnav_eval::{BlurnavConfig, EventSource, MapSource, Method, WindowMotion, WindowStart};
 use blurnav_render::{DofMode, Frame, Renderer};
 use blurnav_scene::{Scene, Trunk};
 use blurnav_viz::{
@@ -219,7 +219,12 @@ pub fn run_sweep(
         depth_renderer
             .render(&scene, &pose, &mut frame)
             .map_err(blurnav_eval::EvalError::from)?;
-        let mut source = EventSource::new(&c, Method::Defocus, lens.clone(), 11)?;
+        // The figure looks at one pose: each window starts from a random
+        // steady-state phase (what a pixel moving at this speed holds),
+        // whatever `trial.window_start` the trials use.
+        let mut figure_config = c.clone();
+        figure_config.trial.window_start = WindowStart::RandomPhase;
+        let mut source = EventSource::new(&figure_config, Method::Defocus, lens.clone(), 11)?;
         let (mut fg_sum, mut bg_sum, mut events) = (0.0, 0.0, 0usize);
         let mut panels = Vec::new();
         for k in 0..FIGURE_WINDOWS {

@@ -8,9 +8,14 @@ use std::time::Instant;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
-    let file = args.next().ok_or("usage: decode_file FILE [REPEAT] [FORMAT]")?;
+    let file = args
+        .next()
+        .ok_or("usage: decode_file FILE [REPEAT] [FORMAT]")?;
     let repeat: usize = args.next().map_or(Ok(1), |s| s.parse())?;
-    let format = args.next().map(|s| s.parse::<blurnav_io::Format>()).transpose()?;
+    let format = args
+        .next()
+        .map(|s| s.parse::<blurnav_io::Format>())
+        .transpose()?;
     let bytes: std::sync::Arc<[u8]> = std::fs::read(&file)?.into();
     let mut batch = blurnav_core::EventBuffer::with_capacity(blurnav_io::DEFAULT_BATCH_EVENTS);
     let t0 = Instant::now();

@@ -4,8 +4,10 @@
 //! Layouts read (the first one present wins):
 //! - `/CD/events`: Prophesee's compound records `{x, y, p, t}` (t in µs),
 //!   uncompressed or gzip. Files written with Prophesee's ECF codec (HDF5
-//!   filter 0x8ECF) are refused with an error naming the filter: the codec
-//!   is a proprietary plugin no pure-Rust HDF5 library decodes.
+//!   filter 0x8ECF) are refused with an error naming the filter: ECF is
+//!   not implemented here (a proprietary plugin that `hdf5-pure` does not
+//!   decode either). Likewise Blosc (filter 32001, DSEC's files) and any
+//!   other filter `hdf5-pure` lacks: the error names it.
 //! - `/events/{x,y,t,p}`: DSEC's columns, t in µs relative to the scalar
 //!   `/t_offset` (µs) when present.
 //! - `/raw_events/{t,x,y,p}`: columns with t as f64 seconds (rounded to
@@ -22,7 +24,7 @@
 //! Writing is not streaming: `hdf5-pure`'s `FileBuilder` serializes a whole
 //! file at once, so the encoder holds the events until `finish` (about 13
 //! bytes per event). Its streaming appender (`BufferedAppender`) edits an
-//! existing file on disk by path, which an [`Sink`] is not.
+//! existing file on disk by path, which a `Sink` is not.
 
 use blurnav_core::EventBuffer;
 use hdf5_pure::{
@@ -30,7 +32,7 @@ use hdf5_pure::{
 };
 
 use crate::error::{FResult, Fault};
-use crate::reader::{Decoder, Fill, Source};
+use crate::reader::{Decoder, Source};
 use crate::writer::{Encoder, Sink};
 use crate::{Format, Metadata};
 
@@ -232,16 +234,35 @@ fn find(file: &File, path: &str) -> FResult<Option<Dataset>> {
     }
 }
 
-fn refuse_ecf(ds: &Dataset, object: &str) -> FResult<()> {
-    if ds.filters().contains(&ECF_FILTER_ID) {
+/// HDF5 filters `hdf5-pure` decodes: deflate, shuffle, Fletcher-32,
+/// scale-offset, LZF.
+const DECODABLE_FILTERS: [u16; 5] = [1, 2, 3, 6, 32000];
+
+/// Refuse, before reading any data, a dataset whose filter pipeline holds a
+/// codec we cannot decode, naming it.
+fn check_filters(ds: &Dataset, object: &str) -> FResult<()> {
+    for id in ds.filters() {
+        if DECODABLE_FILTERS.contains(&id) {
+            continue;
+        }
+        let what = match id {
+            ECF_FILTER_ID => format!(
+                "Prophesee's ECF codec (HDF5 filter 0x8ECF = {id}), a proprietary plugin \
+                 that blurnav-io does not implement; convert the file with Prophesee's \
+                 tools (e.g. to EVT 3.0 raw) first"
+            ),
+            32001 => format!(
+                "the Blosc filter (HDF5 filter {id}, used by DSEC), which hdf5-pure does \
+                 not decode; repack it with deflate (`h5repack -f GZIP=4`) first"
+            ),
+            _ => format!(
+                "HDF5 filter {id}, which hdf5-pure does not decode (it reads deflate, \
+                 shuffle, Fletcher-32, scale-offset and LZF)"
+            ),
+        };
         return Err(Fault::Unsupported {
             format: Format::Hdf5,
-            reason: format!(
-                "{object} is compressed with Prophesee's ECF codec (HDF5 filter 0x8ECF = {}), \
-                 which blurnav-io cannot decode; convert it with Prophesee's tools \
-                 (e.g. to EVT 3.0 raw or uncompressed HDF5) first",
-                ECF_FILTER_ID
-            ),
+            reason: format!("{object} is compressed with {what}"),
         });
     }
     Ok(())
@@ -266,7 +287,7 @@ pub(crate) fn open(source: Box<dyn Source>) -> FResult<(Metadata, Box<dyn Decode
     let mut datasets = Vec::new();
     let (x, y, t, p, unit, t_offset_us, layout) = if let Some(ds) = find(&file, "CD/events")? {
         let object = "/CD/events".to_string();
-        refuse_ecf(&ds, &object)?;
+        check_filters(&ds, &object)?;
         let Datatype::Compound { members, .. } = ds.datatype().map_err(|e| h5_fault(&object, e))?
         else {
             return Err(h5_fault(&object, "expected compound records {x, y, p, t}"));
@@ -314,7 +335,7 @@ pub(crate) fn open(source: Box<dyn Source>) -> FResult<(Metadata, Box<dyn Decode
             let ds = file
                 .dataset(&format!("{group}/{name}"))
                 .map_err(|e| h5_fault(&object, e))?;
-            refuse_ecf(&ds, &object)?;
+            check_filters(&ds, &object)?;
             let dt = ds.datatype().map_err(|e| h5_fault(&object, e))?;
             let kind = Kind::of(&dt, &object)?;
             let elem = ds.element_size().map_err(|e| h5_fault(&object, e))? as usize;
@@ -447,8 +468,10 @@ impl Decoder for Hdf5Decoder {
                 )
             })
         };
-        let mut fill = Fill::new(out);
-        fill.ensure(n as usize);
+        out.t_us.reserve(n as usize);
+        out.x.reserve(n as usize);
+        out.y.reserve(n as usize);
+        out.on.reserve(n as usize);
         for i in 0..n as usize {
             let x = coord(&self.x, i)?;
             let y = coord(&self.y, i)?;
@@ -472,9 +495,11 @@ impl Decoder for Hdf5Decoder {
             })?;
             // Polarity: ON is 1 (or any positive value); OFF is 0 or -1.
             let on = self.p.kind.get(field(&self.p, i)) > 0.0;
-            fill.put(t_us, x, y, on);
+            out.t_us.push(t_us);
+            out.x.push(x);
+            out.y.push(y);
+            out.on.push(on);
         }
-        drop(fill);
         self.next_row += n;
         Ok(self.next_row < self.rows)
     }

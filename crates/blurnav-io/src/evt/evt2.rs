@@ -7,7 +7,7 @@
 use blurnav_core::EventBuffer;
 
 use crate::error::{FResult, Fault};
-use crate::reader::{Chunks, Decoder, Fill};
+use crate::reader::{Chunks, Decoder};
 
 pub(crate) struct Evt2Decoder {
     chunks: Chunks,
@@ -47,24 +47,45 @@ impl Decoder for Evt2Decoder {
             }
             let room = target.saturating_sub(out.len()).max(1);
             let n = words.min(room);
-            let mut fill = Fill::new(out);
-            fill.ensure(n);
-            let mut high = self.time_high;
-            for w in data[..n * 4].chunks_exact(4) {
-                let w = u32::from_le_bytes([w[0], w[1], w[2], w[3]]);
-                match w >> 28 {
-                    t @ (0x0 | 0x1) => {
-                        if let Some(h) = high {
-                            let t_us = h | i64::from((w >> 22) & 0x3f);
-                            fill.put(t_us, ((w >> 11) & 0x7ff) as u16, (w & 0x7ff) as u16, t == 1);
-                        }
-                    }
-                    0x8 => high = Some(i64::from(w & 0x0fff_ffff) << 6),
-                    _ => {}
+            let len = out.len();
+            out.t_us.resize(len + n, 0);
+            out.x.resize(len + n, 0);
+            out.y.resize(len + n, 0);
+            out.on.resize(len + n, false);
+            // Branch-free on the event/time mix: every non-time word is
+            // stored at slot `k`, which advances only for a CD event with a
+            // known time (k never passes the word index, so it stays < n).
+            let (t_col, x_col, y_col, on_col) = (
+                &mut out.t_us[len..len + n],
+                &mut out.x[len..len + n],
+                &mut out.y[len..len + n],
+                &mut out.on[len..len + n],
+            );
+            let (words, _) = data[..n * 4].as_chunks::<4>();
+            let (mut high, mut have_high) = match self.time_high {
+                Some(h) => (h, true),
+                None => (0, false),
+            };
+            let mut k = 0usize;
+            for w in words {
+                let w = u32::from_le_bytes(*w);
+                let kind = w >> 28;
+                if kind == 0x8 {
+                    high = i64::from(w & 0x0fff_ffff) << 6;
+                    have_high = true;
+                    continue;
                 }
+                t_col[k] = high | i64::from((w >> 22) & 0x3f);
+                x_col[k] = ((w >> 11) & 0x7ff) as u16;
+                y_col[k] = (w & 0x7ff) as u16;
+                on_col[k] = kind == 1;
+                k += usize::from(kind <= 1 && have_high);
             }
-            drop(fill);
-            self.time_high = high;
+            out.t_us.truncate(len + k);
+            out.x.truncate(len + k);
+            out.y.truncate(len + k);
+            out.on.truncate(len + k);
+            self.time_high = have_high.then_some(high);
             self.chunks.consume(n * 4);
             if out.len() >= target {
                 return Ok(true);

@@ -18,7 +18,7 @@
 use blurnav_core::EventBuffer;
 
 use crate::error::{FResult, Fault};
-use crate::reader::{Chunks, Decoder, Fill};
+use crate::reader::{Chunks, Decoder};
 
 pub(crate) struct Evt3Decoder {
     chunks: Chunks,
@@ -48,12 +48,6 @@ impl Evt3Decoder {
     }
 }
 
-#[inline]
-fn push(out: &mut Fill<'_>, t: i64, x: u32, y: u16, on: bool) {
-    // x ≤ 2047 + 11 from an 11-bit base and a 12-bit mask: fits u16.
-    out.put(t, x as u16, y, on);
-}
-
 impl Decoder for Evt3Decoder {
     fn decode(&mut self, out: &mut EventBuffer, max: usize) -> FResult<bool> {
         let target = out.len() + max;
@@ -74,20 +68,34 @@ impl Decoder for Evt3Decoder {
             }
             let room = target.saturating_sub(out.len()).max(1);
             let n = words.min(room);
-            let mut fill = Fill::new(out);
+            // Columns sized once for the batch's remaining room plus one
+            // vector word's worth (a word yields at most 12 events, and the
+            // loop stops at the word that fills the batch), written by
+            // index and cut back after: no capacity check per word.
+            let len = out.len();
+            let slots = room + 11;
+            out.t_us.resize(len + slots, 0);
+            out.x.resize(len + slots, 0);
+            out.y.resize(len + slots, 0);
+            out.on.resize(len + slots, false);
+            let (t_col, x_col, y_col, on_col) = (
+                &mut out.t_us[len..],
+                &mut out.x[len..],
+                &mut out.y[len..],
+                &mut out.on[len..],
+            );
+            let mut k = 0usize;
             let mut s_started = self.started;
             let (mut high12, mut base, mut time) = (self.high12, self.time_base, self.time);
             let (mut y, mut bx, mut pol) = (self.y, self.base_x, self.pol);
-            // A vector word yields up to 12 events: stop at the word that
-            // fills the batch so a batch never exceeds `max` by more than 11.
             let mut used = n;
-            for (k, b) in data[..n * 2].chunks_exact(2).enumerate() {
-                if fill.len() >= target {
-                    used = k;
+            let (pairs, _) = data[..n * 2].as_chunks::<2>();
+            for (j, b) in pairs.iter().enumerate() {
+                if k >= room {
+                    used = j;
                     break;
                 }
-                let w = u16::from_le_bytes([b[0], b[1]]);
-                fill.ensure(12);
+                let w = u16::from_le_bytes(*b);
                 let payload = u32::from(w & 0x0fff);
                 let kind = w >> 12;
                 if !s_started {
@@ -102,28 +110,34 @@ impl Decoder for Evt3Decoder {
                 }
                 match kind {
                     0x0 => y = (payload & 0x7ff) as u16,
-                    0x2 => push(&mut fill, time, payload & 0x7ff, y, payload & 0x800 != 0),
+                    0x2 => {
+                        t_col[k] = time;
+                        x_col[k] = (payload & 0x7ff) as u16;
+                        y_col[k] = y;
+                        on_col[k] = payload & 0x800 != 0;
+                        k += 1;
+                    }
                     0x3 => {
                         bx = payload & 0x7ff;
                         pol = payload & 0x800 != 0;
                     }
-                    0x4 => {
-                        let mut m = payload;
+                    0x4 | 0x5 => {
+                        let (mut m, step) = if kind == 0x4 {
+                            (payload, 12)
+                        } else {
+                            (payload & 0xff, 8)
+                        };
                         while m != 0 {
                             let i = m.trailing_zeros();
                             m &= m - 1;
-                            push(&mut fill, time, bx + i, y, pol);
+                            // x ≤ 2047 + 11 from an 11-bit base: fits u16.
+                            t_col[k] = time;
+                            x_col[k] = (bx + i) as u16;
+                            y_col[k] = y;
+                            on_col[k] = pol;
+                            k += 1;
                         }
-                        bx = (bx + 12) & 0x7ff;
-                    }
-                    0x5 => {
-                        let mut m = payload & 0xff;
-                        while m != 0 {
-                            let i = m.trailing_zeros();
-                            m &= m - 1;
-                            push(&mut fill, time, bx + i, y, pol);
-                        }
-                        bx = (bx + 8) & 0x7ff;
+                        bx = (bx + step) & 0x7ff;
                     }
                     0x6 => time = base | i64::from(payload),
                     0x8 if payload != high12 => {
@@ -135,7 +149,10 @@ impl Decoder for Evt3Decoder {
                     _ => {}
                 }
             }
-            drop(fill);
+            out.t_us.truncate(len + k);
+            out.x.truncate(len + k);
+            out.y.truncate(len + k);
+            out.on.truncate(len + k);
             self.started = s_started;
             (self.high12, self.time_base, self.time) = (high12, base, time);
             (self.y, self.base_x, self.pol) = (y, bx, pol);
