@@ -371,11 +371,34 @@ pub(crate) fn open(source: Box<dyn Source>) -> FResult<(Metadata, Box<dyn Decode
         };
         (x, y, t, p, unit, t_offset_us, layout)
     };
+    // hdf5-pure bounds reads by the file size but allocates a whole chunk
+    // as the layout declares it: hold chunk dimensions to what deflate (at
+    // most 1032:1) could expand this file to, and to 256 MiB. NOT covered:
+    // a corrupt chunk-index entry's stored size, which hdf5-pure 0.47
+    // allocates before checking it against the file (chunk_span.rs:189;
+    // see tests/regressions/hdf5-chunk-declares-1.7GB): that needs a fix
+    // upstream, the chunk index is not visible through its API.
+    let file_len = file.file_size();
+    let chunk_limit = file_len.saturating_mul(1032).min(256 << 20);
     let mut rows = None;
     for (ds, elem, object) in &datasets {
         let n = rows_of(ds, object)?;
         if *elem == 0 {
             return Err(h5_fault(object, "element size 0"));
+        }
+        if let Some(dims) = ds.chunk_shape().map_err(|e| h5_fault(object, e))? {
+            let bytes = dims
+                .iter()
+                .try_fold(*elem as u64, |acc, &d| acc.checked_mul(d));
+            if bytes.is_none_or(|b| b > chunk_limit) {
+                return Err(h5_fault(
+                    object,
+                    format!(
+                        "chunks of {dims:?} x {elem} bytes exceed the {chunk_limit} bytes \
+                         a {file_len}-byte file can hold"
+                    ),
+                ));
+            }
         }
         match rows {
             None => rows = Some(n),

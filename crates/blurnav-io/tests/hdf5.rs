@@ -222,3 +222,23 @@ fn every_truncation_of_a_written_file_is_an_error_or_valid_events_never_a_panic(
         }
     }
 }
+
+#[test]
+#[ignore = "hdf5-pure 0.47 allocates the declared 1.7 GB before failing; run with --ignored"]
+fn fuzz_found_chunk_index_entry_larger_than_the_file_is_an_error_naming_the_column() {
+    // Still allocates the declared 1.7 GB inside hdf5-pure before failing
+    // (an upstream bug, see src/hdf5.rs); this pins the error, not the memory.
+    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/regressions/hdf5-chunk-declares-1.7GB");
+    let bytes = std::fs::read(&path).expect("regression input");
+    let msg = match EventReader::from_bytes(bytes, Some(Format::Hdf5), &path) {
+        Err(e) => e.to_string(),
+        Ok(mut r) => {
+            let mut out = EventBuffer::new();
+            r.read_to_end(&mut out)
+                .expect_err("oversized chunk")
+                .to_string()
+        }
+    };
+    assert!(msg.contains("HDF5 object /raw_events/x"), "{msg}");
+}
