@@ -91,6 +91,8 @@ impl FreeRegion {
 pub struct PolicyState {
     prev_target_yaw_rad: Option<f64>,
     occupancy: Vec<f32>,
+    /// Smoothed occupancy of the previous windows (empty = none yet).
+    occupancy_prev: Vec<f32>,
     blocked: Vec<bool>,
     edge_yaw_rad: Vec<f64>,
     edge_key: Option<(usize, [u64; 3])>,
@@ -108,6 +110,7 @@ impl PolicyState {
     pub fn with_capacity(mask_width: usize) -> Self {
         Self {
             occupancy: Vec::with_capacity(mask_width),
+            occupancy_prev: Vec::with_capacity(mask_width),
             blocked: Vec::with_capacity(mask_width),
             edge_yaw_rad: Vec::with_capacity(mask_width + 1),
             regions: Vec::with_capacity(mask_width / 2 + 1),
@@ -118,6 +121,7 @@ impl PolicyState {
     /// Forget the previous target (a new flight).
     pub fn reset(&mut self) {
         self.prev_target_yaw_rad = None;
+        self.occupancy_prev.clear();
     }
 
     /// The target bearing chosen last time, rad; `None` after a blocked
@@ -244,6 +248,14 @@ pub fn command_from_obstacle_mask(
     for o in state.occupancy.iter_mut() {
         *o /= rows;
     }
+    let smoothing = config.occupancy_smoothing as f32;
+    if smoothing > 0.0 && state.occupancy_prev.len() == mw {
+        for (o, p) in state.occupancy.iter_mut().zip(&state.occupancy_prev) {
+            *o = smoothing * p + (1.0 - smoothing) * *o;
+        }
+    }
+    state.occupancy_prev.clear();
+    state.occupancy_prev.extend_from_slice(&state.occupancy);
     state
         .blocked
         .extend(state.occupancy.iter().map(|&o| o >= min_occ));

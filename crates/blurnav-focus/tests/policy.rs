@@ -325,3 +325,37 @@ fn hysteresis_keeps_the_chosen_side() {
     assert_eq!(state.regions().len(), 2);
     assert!(state.blocked_columns()[39] && !state.blocked_columns()[0]);
 }
+
+#[test]
+fn occupancy_smoothing_outlasts_a_one_window_flicker() {
+    // A trunk band seen for many windows, then one empty window (a 1 ms
+    // window in which its pixels happened not to fire): with smoothing the
+    // policy still steers around it; without, it turns back to the goal.
+    let lens = ThinLens::default();
+    let trunk = band_mask(160, 120, &[(280.0, 360.0)]);
+    let empty = band_mask(160, 120, &[]);
+    let run = |smoothing: f64| {
+        let config = PerceptionConfig {
+            occupancy_smoothing: smoothing,
+            ..PerceptionConfig::default()
+        };
+        let mut state = PolicyState::new();
+        for _ in 0..10 {
+            let c = command_from_obstacle_mask(&trunk, 0.0, 0.0, &lens, &config, &mut state);
+            assert!(c.target_yaw_rad.abs() > 0.05, "dodges the trunk: {c:?}");
+        }
+        command_from_obstacle_mask(&empty, 0.0, 0.0, &lens, &config, &mut state)
+    };
+    let smoothed = run(0.75);
+    assert_finite(&smoothed);
+    assert!(smoothed.target_yaw_rad.abs() > 0.05, "{smoothed:?}");
+    let memoryless = run(0.0);
+    assert_eq!(memoryless.target_yaw_rad, 0.0, "{memoryless:?}");
+    // Reset forgets the memory.
+    let config = PerceptionConfig::default();
+    let mut state = PolicyState::new();
+    command_from_obstacle_mask(&trunk, 0.0, 0.0, &lens, &config, &mut state);
+    state.reset();
+    let c = command_from_obstacle_mask(&empty, 0.0, 0.0, &lens, &config, &mut state);
+    assert_eq!(c.target_yaw_rad, 0.0);
+}

@@ -52,10 +52,24 @@ fn command_stream_is_independent_of_slicing() {
         whole.iter().map(|c| c.events_in_window).sum::<usize>(),
         events.len()
     );
-    // The quiet stretch gives empty windows, which the policy answers
-    // with the goal bearing.
+    // The quiet stretch gives empty windows; without occupancy memory the
+    // policy answers them with the goal bearing (with the default memory
+    // it keeps steering around the trunk it saw a moment ago).
+    assert!(whole.iter().any(|c| c.events_in_window == 0));
+    let memoryless = {
+        let config = PerceptionConfig {
+            occupancy_smoothing: 0.0,
+            ..PerceptionConfig::default()
+        };
+        let mut p = Perception::new(&ThinLens::default(), &config).unwrap();
+        p.set_goal_bearing(0.05, 0.0);
+        let mut out = Vec::new();
+        p.push(events.as_slice(), &mut out).unwrap();
+        p.flush(&mut out);
+        out
+    };
     assert!(
-        whole
+        memoryless
             .iter()
             .any(|c| c.events_in_window == 0 && c.target_yaw_rad == 0.05)
     );
