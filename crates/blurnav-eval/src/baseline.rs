@@ -263,7 +263,10 @@ mod tests {
             "{:?}",
             obs.command
         );
-        // From 2.5 m away the same trunk is beyond the band: fly at the goal.
+        // From 2.5 m away the same trunk is beyond the band: fly at the goal
+        // (a fresh source: the policy's occupancy memory belongs to one
+        // continuous flight, not to a teleport).
+        let mut gt = GtDepthSource::new(&c).unwrap();
         let far = gt
             .observe(&scene, &motion(0.5, 2, 0.0), (0.05, 0.0))
             .unwrap();

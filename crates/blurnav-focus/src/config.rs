@@ -221,10 +221,12 @@ pub struct PerceptionConfig {
     /// Weight of the previous windows in the column occupancy, in [0, 1):
     /// `occ = s·occ_prev + (1 − s)·occ_now`. A 1 ms window holds only the
     /// pixels whose threshold crossing happened to fall in it, so one
-    /// window's columns flicker; smoothing over a few windows steadies the
-    /// choice of free region (20-trial benchmark at 320×240, held-out
-    /// trial-set seed 7: defocus SR 45 % at 0 → 60 % at 0.75). 0 = no
-    /// memory. Default 0.75.
+    /// window's columns flicker; smoothing steadies the choice of free
+    /// region. Measured (20-trial benchmark at 320×240): defocus SR 55 → 65 %
+    /// at 0.75 (held-out set seed 7: 45 → 60 %), but with 0.5 or 0.75 the
+    /// one-trunk closed-loop test clips the trunk's side (the memory lags
+    /// the dodge), so it is off by default until that is understood.
+    /// Default 0.0 (no memory).
     pub occupancy_smoothing: f64,
     /// Forward speed when no free region is wide enough (the brake), m/s.
     /// Default 0.0 (stop).
@@ -263,7 +265,7 @@ impl Default for PerceptionConfig {
             min_obstacle_width_m: 0.05,
             border_is_free: true,
             switch_penalty_rad: 0.1,
-            occupancy_smoothing: 0.75,
+            occupancy_smoothing: 0.0,
             blocked_forward_speed_mps: 0.0,
             blocked_lateral_speed_mps: 0.0,
             max_quiet_windows: 1000,
