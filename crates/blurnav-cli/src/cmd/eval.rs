@@ -5,10 +5,10 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use blurnav_eval::{BlurnavConfig, Method};
+use blurnav_eval::Method;
 use blurnav_experiments::{
-    Density, RunDescription, SummaryReport, TrialSetConfig, parse_resolution, results_csv,
-    run_benchmark, sr_by_density_figure, trajectories_figure, trial_set, with_resolution,
+    Density, RunDescription, SummaryReport, TrialSetConfig, results_csv, run_benchmark,
+    sr_by_density_figure, trajectories_figure, trial_set,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -50,15 +50,7 @@ pub struct Args {
 
 /// Run the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let mut config = match &args.config {
-        Some(path) => BlurnavConfig::load(path)?,
-        None => BlurnavConfig::default(),
-    };
-    if let Some(r) = &args.resolution {
-        let (w, h) = parse_resolution(r)?;
-        config = with_resolution(&config, w, h);
-        config.validate().context("--resolution")?;
-    }
+    let config = super::experiment_config(args.config.as_deref(), args.resolution.as_deref())?;
     let methods: Vec<Method> = args
         .methods
         .iter()

@@ -6,10 +6,7 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use anyhow::Context;
-use blurnav_eval::BlurnavConfig;
-use blurnav_experiments::{
-    SweepParam, TrialSetConfig, parse_resolution, run_sweep, sweep_plots, with_resolution,
-};
+use blurnav_experiments::{SweepParam, TrialSetConfig, run_sweep, sweep_plots};
 use indicatif::{ProgressBar, ProgressStyle};
 
 /// Arguments.
@@ -41,15 +38,7 @@ pub struct Args {
 
 /// Run the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let mut config = match &args.config {
-        Some(path) => BlurnavConfig::load(path)?,
-        None => BlurnavConfig::default(),
-    };
-    if let Some(r) = &args.resolution {
-        let (w, h) = parse_resolution(r)?;
-        config = with_resolution(&config, w, h);
-        config.validate().context("--resolution")?;
-    }
+    let config = super::experiment_config(args.config.as_deref(), args.resolution.as_deref())?;
     let param: SweepParam = args.param.parse()?;
     let values = if args.values.is_empty() {
         param.default_values()
