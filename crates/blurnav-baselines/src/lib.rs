@@ -61,6 +61,7 @@ mod flow;
 mod gt_depth;
 #[cfg(feature = "onnx")]
 mod onnx;
+mod onnx_config;
 #[cfg(feature = "onnx")]
 mod resample;
 
@@ -71,4 +72,5 @@ pub use flow::{
 };
 pub use gt_depth::{GtDepthConfig, GtDepthObstacles};
 #[cfg(feature = "onnx")]
-pub use onnx::{OnnxDepth, OnnxDepthConfig, OutputKind, TensorLayout, ThresholdMode};
+pub use onnx::OnnxDepth;
+pub use onnx_config::{OnnxDepthConfig, OutputKind, TensorLayout, ThresholdMode};

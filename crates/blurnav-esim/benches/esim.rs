@@ -164,15 +164,35 @@ fn baseline_grating(bencher: divan::Bencher) {
     bencher.bench_local(|| base.run(&frames, 1e-3, &mut out));
 }
 
-/// Best of `n` runs, seconds.
-fn best_of(n: usize, mut f: impl FnMut()) -> f64 {
-    (0..n)
-        .map(|_| {
-            let t = Instant::now();
-            f();
-            t.elapsed().as_secs_f64()
-        })
-        .fold(f64::INFINITY, f64::min)
+/// CPU time of this process so far (user + system), seconds, from
+/// `/proc/self/stat` (Linux; `None` elsewhere). On a loaded machine the
+/// wall clock includes time spent waiting for a core; this does not.
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let rest = stat.get(stat.rfind(')')? + 2..)?;
+    let mut fields = rest.split(' ').skip(11);
+    let user: f64 = fields.next()?.parse().ok()?;
+    let system: f64 = fields.next()?.parse().ok()?;
+    // Clock ticks; 100 per second on Linux.
+    Some((user + system) / 100.0)
+}
+
+/// Best of `n` runs: wall seconds and CPU seconds (the CPU figure is the
+/// whole process's: meaningful for one thread, ≥ wall for several).
+fn best_of(n: usize, mut f: impl FnMut()) -> (f64, f64) {
+    let mut best = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..n {
+        let c = cpu_seconds();
+        let t = Instant::now();
+        f();
+        let wall = t.elapsed().as_secs_f64();
+        let cpu = match (c, cpu_seconds()) {
+            (Some(a), Some(b)) => b - a,
+            _ => f64::NAN,
+        };
+        best = (best.0.min(wall), best.1.min(cpu));
+    }
+    best
 }
 
 fn summary() {
@@ -183,11 +203,16 @@ fn summary() {
     let mut base_out = Vec::with_capacity(20_000_000);
     let sim = EventSimulator::new(W, H, &EsimConfig::default(), 1).expect("sim");
     let mut base = Baseline::new(&sim);
-    let t_base = best_of(3, || base.run(&frames, 1e-3, &mut base_out));
+    let (t_base, cpu_base) = best_of(3, || base.run(&frames, 1e-3, &mut base_out));
     let n_base = base_out.len() as f64;
-    println!("\nemulator summary (640×480 grating, {FRAMES} frames, best of runs)");
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!(
-        "  baseline v2e-style, 1 thread : {t_base:.3} s, {:.1} M events, {:.1} M events/s, {:.0} frames/s",
+        "\nemulator summary (640×480 grating, {FRAMES} frames, best of runs; wall, and CPU \
+         time of the process in brackets; load average {})",
+        load.split(' ').take(3).collect::<Vec<_>>().join(" ")
+    );
+    println!(
+        "  baseline v2e-style, 1 thread : {t_base:.3} s [{cpu_base:.2} s], {:.1} M events, {:.1} M events/s, {:.0} frames/s",
         n_base / 1e6,
         n_base / t_base / 1e6,
         intervals / t_base
@@ -200,10 +225,10 @@ fn summary() {
         for threads in [1, 2] {
             let mut sim = EventSimulator::new(W, H, &cfg, 1).expect("sim");
             let p = pool(threads);
-            let t = best_of(5, || p.install(|| run_esim(&mut sim, &frames, &mut out)));
+            let (t, cpu) = best_of(5, || p.install(|| run_esim(&mut sim, &frames, &mut out)));
             let n = out.len() as f64;
             println!(
-                "  blurnav-esim {name:10}, {threads} thread{}: {t:.3} s, {:.1} M events, {:.1} M events/s, {:.0} frames/s, {:.1}× baseline",
+                "  blurnav-esim {name:10}, {threads} thread{}: {t:.3} s [{cpu:.2} s], {:.1} M events, {:.1} M events/s, {:.0} frames/s, {:.1}× baseline",
                 if threads == 1 { " " } else { "s" },
                 n / 1e6,
                 n / t / 1e6,
@@ -225,8 +250,8 @@ fn main() {
         let mut sim = EventSimulator::new(W, H, &EsimConfig::default(), 1).expect("sim");
         let mut out = out_buffer();
         let p = pool(1);
-        let t = best_of(runs, || p.install(|| run_esim(&mut sim, &frames, &mut out)));
-        println!("{} events, best {t:.3} s", out.len());
+        let (t, cpu) = best_of(runs, || p.install(|| run_esim(&mut sim, &frames, &mut out)));
+        println!("{} events, best {t:.3} s (CPU {cpu:.2} s)", out.len());
         return;
     }
     divan::main();

@@ -1,12 +1,21 @@
 //! The pixel model and its driver, [`EventSimulator`].
 //!
 //! Layout: the sensor is split into bands of rows. Each band owns its
-//! pixels' state and a scratch list of the events it produced in the
-//! current interval, in pixel order, plus a histogram of their integer
-//! time offsets. Bands run in parallel (rayon); the merge is a stable
-//! counting sort by time offset that visits bands in row order, so the
-//! output order — time, then pixel index `y·width + x`, then the order of
-//! the events within the pixel — does not depend on the thread count.
+//! pixels' state (structure of arrays) and a scratch list of the events it
+//! produced in the current interval, in pixel order, plus a histogram of
+//! their integer time offsets. Bands run in parallel (rayon); the merge is
+//! a stable counting sort by time offset that visits bands in row order,
+//! so the output order — time, then pixel index `y·width + x`, then the
+//! order of the events within the pixel — does not depend on the thread
+//! count.
+//!
+//! Speed (no refractory period, no noise, Δt ≤ 65 ms): per row, a SIMD
+//! pass moves every pixel to its new level and applies up to two
+//! threshold crossings without branches (f32 times), then an emit pass
+//! appends one candidate event per crossing slot and advances the length
+//! by "fired", so nothing branches on whether a pixel fired. Refractory
+//! period, noise and longer intervals take a scalar per-pixel path with
+//! f64 times.
 
 use blurnav_core::{EventBuffer, EventLabel, Image};
 use rayon::prelude::*;
@@ -148,8 +157,8 @@ fn fast_ln(x: f32) -> f32 {
     e as f32 * std::f32::consts::LN_2 + p
 }
 
-/// The state the signal path needs per pixel, kept together (16 bytes)
-/// because the inner loop reads all of it.
+/// One pixel's signal state, as the general (refractory, noise) path
+/// handles it; the bands store it as [`PixelState`].
 #[derive(Debug, Clone, Copy, Default)]
 struct Pixel {
     /// Reference level L_ref (log units). While a random-phase reset is
@@ -161,6 +170,46 @@ struct Pixel {
     c_on: f32,
     /// This pixel's OFF threshold.
     c_off: f32,
+}
+
+/// The signal state of a band's pixels, one array per field (structure of
+/// arrays) so the per-row crossing pass runs on SIMD lanes.
+#[derive(Debug, Clone, Default)]
+struct PixelState {
+    /// Reference level L_ref (log units). While a random-phase reset is
+    /// pending it holds the phase in [0, 1) instead.
+    l_ref: Vec<f32>,
+    /// Log signal (after the low-pass, if on) at the previous sample.
+    l_prev: Vec<f32>,
+    /// ON thresholds.
+    c_on: Vec<f32>,
+    /// OFF thresholds (positive).
+    c_off: Vec<f32>,
+}
+
+impl PixelState {
+    fn get(&self, i: usize) -> Option<Pixel> {
+        Some(Pixel {
+            l_ref: *self.l_ref.get(i)?,
+            l_prev: *self.l_prev.get(i)?,
+            c_on: *self.c_on.get(i)?,
+            c_off: *self.c_off.get(i)?,
+        })
+    }
+
+    fn set(&mut self, i: usize, p: &Pixel) {
+        if let (Some(r), Some(l)) = (self.l_ref.get_mut(i), self.l_prev.get_mut(i)) {
+            *r = p.l_ref;
+            *l = p.l_prev;
+        }
+    }
+
+    fn push(&mut self, p: Pixel) {
+        self.l_ref.push(p.l_ref);
+        self.l_prev.push(p.l_prev);
+        self.c_on.push(p.c_on);
+        self.c_off.push(p.c_off);
+    }
 }
 
 /// Noise clocks of one pixel, times in µs since the last reset.
@@ -179,15 +228,77 @@ struct NoisePixel {
     shot_draws: u64,
 }
 
-/// An event as the bands produce it, before the merge.
-#[derive(Debug, Clone, Copy)]
-struct RawEvent {
-    /// Time after the interval start, µs, in `[1, Δt]`.
-    t_off: u32,
-    /// `x | y << 16`.
-    xy: u32,
-    /// Bit 0: polarity (1 = ON); bits 1–2: the label.
-    meta: u8,
+/// An event as the bands produce it, before the merge: 8 bytes, because
+/// every event is written once here and read once by the merge. Bits
+/// 0–31: time after the interval start, µs, in `[1, Δt]`; bits 32–61: the
+/// code `(r << 16 | x) << 3 | meta`, r = row within the band (< 2^11, see
+/// [`TARGET_BANDS`]), meta bit 0: polarity (1 = ON), bits 1–2: label;
+/// bits 62–63: zero.
+#[derive(Debug, Clone, Copy, Default)]
+struct RawEvent(u64);
+
+/// Code bits of a [`RawEvent`].
+const CODE_MASK: u32 = (1 << 30) - 1;
+
+impl RawEvent {
+    #[inline(always)]
+    fn new(t_off: u32, code: u32) -> Self {
+        Self(u64::from(t_off) | u64::from(code & CODE_MASK) << 32)
+    }
+
+    #[inline(always)]
+    fn t_off(self) -> u32 {
+        self.0 as u32
+    }
+
+    #[inline(always)]
+    fn code(self) -> u32 {
+        (self.0 >> 32) as u32 & CODE_MASK
+    }
+}
+
+#[inline(always)]
+fn raw_code(r: usize, x: usize) -> u32 {
+    ((r as u32) << 16 | x as u32) << 3
+}
+
+/// A band's events of the current interval. The buffer is kept filled
+/// (`buf.len()` ≥ `len`) so the inner loop can store a candidate event at
+/// `len` unconditionally and advance `len` only when the pixel fired:
+/// no branch on "did it fire", which is a coin flip on textured input.
+#[derive(Debug, Clone, Default)]
+struct RawBuf {
+    buf: Vec<RawEvent>,
+    len: usize,
+}
+
+impl RawBuf {
+    fn clear(&mut self) {
+        self.len = 0;
+    }
+
+    fn events(&self) -> &[RawEvent] {
+        self.buf.get(..self.len).unwrap_or(&[])
+    }
+
+    /// Room for `n` more events written by index.
+    #[inline]
+    fn reserve_slots(&mut self, n: usize) {
+        let need = self.len + n;
+        if self.buf.len() < need {
+            self.buf
+                .resize(need.max(2 * self.buf.len()), RawEvent::default());
+        }
+    }
+
+    #[inline]
+    fn push(&mut self, e: RawEvent) {
+        self.reserve_slots(1);
+        if let Some(slot) = self.buf.get_mut(self.len) {
+            *slot = e;
+        }
+        self.len += 1;
+    }
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -214,7 +325,7 @@ struct Band {
     row0: usize,
     rows: usize,
     width: usize,
-    pixels: Vec<Pixel>,
+    px: PixelState,
     /// Earliest time each pixel may fire again, µs (absolute); only kept
     /// when the refractory period is on.
     ready_us: Vec<i64>,
@@ -224,21 +335,19 @@ struct Band {
     /// bytes instead of a 64-byte record.
     noise_next_us: Vec<f64>,
     log_row: Vec<f32>,
-    raw: Vec<RawEvent>,
+    /// Row scratch of the crossing pass: the previous log signal and the
+    /// times and flags of the first two crossings (see [`crossing_pass`]).
+    l0_row: Vec<f32>,
+    tf_row: Vec<u32>,
+    tf2_row: Vec<u32>,
+    raw: RawBuf,
+    /// Events per time offset `0..=Δt` of the current interval (counted
+    /// from `raw` once the band is done: one increment per event rather
+    /// than a branch-free one per pixel), turned into write cursors by the
+    /// merge. Empty when the interval is too long for a counting sort.
     hist: Vec<u32>,
     noise_events: Vec<NoiseEvent>,
     counts: EventCounts,
-}
-
-#[inline(always)]
-fn time_offset(t_rel: f64, dt_us: u32) -> u32 {
-    // The event is stamped at the first µs tick at or after the crossing;
-    // NaN or out-of-range values (degenerate slopes) are clamped into the
-    // interval `(t0, t1]`. `ceil` by hand: without SSE4.1 `f64::ceil` is a
-    // libm call, a tenth of the emulator's time.
-    let t = t_rel as u32; // truncates; saturates; NaN → 0
-    let t = t.saturating_add(u32::from(f64::from(t) < t_rel));
-    t.clamp(1, dt_us)
 }
 
 #[inline(always)]
@@ -247,7 +356,7 @@ fn meta(on: bool, label: EventLabel) -> u8 {
 }
 
 fn label_from_meta(m: u8) -> EventLabel {
-    match m >> 1 {
+    match (m >> 1) & 3 {
         0 => EventLabel::Signal,
         1 => EventLabel::Shot,
         2 => EventLabel::Leak,
@@ -256,9 +365,8 @@ fn label_from_meta(m: u8) -> EventLabel {
 }
 
 impl Band {
-    fn row_pixels(&mut self, r: usize) -> &mut [Pixel] {
-        let w = self.width;
-        &mut self.pixels[r * w..(r + 1) * w]
+    fn row_range(&self, r: usize) -> std::ops::Range<usize> {
+        r * self.width..(r + 1) * self.width
     }
 
     /// Set every pixel's level from `lum`; `phase` = Some(seed) stores a
@@ -269,9 +377,12 @@ impl Band {
             let y = self.row0 + r;
             let mut log_row = std::mem::take(&mut self.log_row);
             model.log_row(lum.row(y), &mut log_row);
-            for (x, (p, &l)) in self.row_pixels(r).iter_mut().zip(&log_row).enumerate() {
-                p.l_prev = l;
-                p.l_ref = match phase_seed {
+            let rr = self.row_range(r);
+            let refs = self.px.l_ref.get_mut(rr.clone()).unwrap_or_default();
+            let prevs = self.px.l_prev.get_mut(rr).unwrap_or_default();
+            for (x, ((lr, lp), &l)) in refs.iter_mut().zip(prevs).zip(&log_row).enumerate() {
+                *lp = l;
+                *lr = match phase_seed {
                     None => l,
                     Some(s) => unit(hash(s, Stream::Phase, (y * w + x) as u64, 0)) as f32,
                 };
@@ -321,24 +432,32 @@ impl Band {
             let input = lum.row(y);
             model.log_row(input, &mut log_row);
             let w = self.width;
+            let rr = r * w..(r + 1) * w;
             if let Some((two_pi_f, dark)) = model.lowpass {
-                let px = &self.pixels[r * w..(r + 1) * w];
-                for ((l, p), &i) in log_row.iter_mut().zip(px).zip(input) {
+                let prevs = self.px.l_prev.get(rr.clone()).unwrap_or_default();
+                for ((l, &lp), &i) in log_row.iter_mut().zip(prevs).zip(input) {
                     let fc = two_pi_f * (f64::from(i.max(0.0)) + dark) / (1.0 + dark);
                     let alpha = -(-dt_f * fc).exp_m1() as f32;
-                    *l = p.l_prev + alpha * (*l - p.l_prev);
+                    *l = lp + alpha * (*l - lp);
                 }
             }
             if step.pending_phase {
-                for (p, &l1) in self.pixels[r * w..(r + 1) * w].iter_mut().zip(&log_row) {
-                    let u = p.l_ref;
+                let px = &mut self.px;
+                let refs = px.l_ref.get_mut(rr.clone()).unwrap_or_default();
+                let prevs = px.l_prev.get(rr.clone()).unwrap_or_default();
+                let ons = px.c_on.get(rr.clone()).unwrap_or_default();
+                let offs = px.c_off.get(rr).unwrap_or_default();
+                for ((((lr, &lp), &con), &coff), &l1) in
+                    refs.iter_mut().zip(prevs).zip(ons).zip(offs).zip(&log_row)
+                {
+                    let u = *lr;
                     // The phase is the fraction of the way to the threshold
                     // in the direction the pixel is moving: the steady state
                     // of a pixel under monotone motion.
-                    p.l_ref = if l1 >= p.l_prev {
-                        p.l_prev - u * p.c_on
+                    *lr = if l1 >= lp {
+                        lp - u * con
                     } else {
-                        p.l_prev + u * p.c_off
+                        lp + u * coff
                     };
                 }
             }
@@ -349,24 +468,130 @@ impl Band {
             }
         }
         self.log_row = log_row;
+        if step.use_hist {
+            for e in self.raw.events() {
+                if let Some(h) = self.hist.get_mut(e.t_off() as usize) {
+                    *h += 1;
+                }
+            }
+        }
     }
 
-    /// No refractory period, no noise: the common case, kept tight (and out
-    /// of line, so its registers are not shared with the caller's loop).
+    /// No refractory period, no noise: the common case. Two passes: the
+    /// crossing pass ([`crossing_pass`], SIMD, no branches) moves every
+    /// pixel to `l1` and applies its first crossing; the emit pass stores
+    /// every pixel's candidate event at the end of `raw` and advances the
+    /// length by "fired" (0 or 1), so nothing branches on whether a pixel
+    /// fired, and skips runs of pixels where nothing fired. Pixels that
+    /// cross more than one level are finished by [`more_crossings`].
+    /// Intervals longer than [`F32_TIME_MAX_US`] take the scalar f64 path.
     #[inline(never)]
     fn row_fast(&mut self, r: usize, log_row: &[f32], step: &Step) {
         let w = self.width;
-        let y = (self.row0 + r) as u32;
-        let (raw, hist) = (&mut self.raw, &mut self.hist);
-        let mut fired = 0u64;
-        for (x, (p, &l1)) in self.pixels[r * w..(r + 1) * w]
-            .iter_mut()
-            .zip(log_row)
+        let rr = r * w..(r + 1) * w;
+        let dt_us = step.dt_us;
+        let start = self.raw.len;
+        let px = &mut self.px;
+        let (Some(l_ref), Some(l_prev), Some(c_on), Some(c_off)) = (
+            px.l_ref.get_mut(rr.clone()),
+            px.l_prev.get_mut(rr.clone()),
+            px.c_on.get(rr.clone()),
+            px.c_off.get(rr),
+        ) else {
+            return;
+        };
+        let raw = &mut self.raw;
+        if dt_us > F32_TIME_MAX_US {
+            for (x, (((lr, lp), (&con, &coff)), &l1)) in l_ref
+                .iter_mut()
+                .zip(l_prev.iter_mut())
+                .zip(c_on.iter().zip(c_off))
+                .zip(log_row)
+                .enumerate()
+            {
+                let mut p = Pixel {
+                    l_ref: *lr,
+                    l_prev: *lp,
+                    c_on: con,
+                    c_off: coff,
+                };
+                pixel_fast(&mut p, l1, raw_code(r, x), dt_us, raw);
+                (*lr, *lp) = (p.l_ref, p.l_prev);
+            }
+            self.counts.signal += (raw.len - start) as u64;
+            return;
+        }
+        self.l0_row.resize(w, 0.0);
+        self.tf_row.resize(w, 0);
+        self.tf2_row.resize(w, 0);
+        crossing_pass(
+            log_row,
+            l_ref,
+            l_prev,
+            c_on,
+            c_off,
+            dt_us,
+            &mut self.l0_row,
+            &mut self.tf_row,
+            &mut self.tf2_row,
+        );
+        let dt = dt_us as f32;
+        for (k, (tf1s, tf2s)) in self
+            .tf_row
+            .chunks(EMIT_CHUNK)
+            .zip(self.tf2_row.chunks(EMIT_CHUNK))
             .enumerate()
         {
-            fired += pixel_fast(p, l1, x as u32 | (y << 16), step.dt_us, raw, hist);
+            let any = tf1s.iter().fold(0, |a, &f| a | f);
+            if any & TF_FIRES == 0 {
+                continue;
+            }
+            let code0 = raw_code(r, k * EMIT_CHUNK);
+            if any & TF_MORE == 0 {
+                // Two slots per pixel: the stores below cannot miss, and
+                // the length lives in a register.
+                raw.reserve_slots(2 * EMIT_CHUNK);
+                let mut len = raw.len;
+                let buf = &mut raw.buf[..];
+                for (j, (&a, &b)) in tf1s.iter().zip(tf2s).enumerate() {
+                    let code =
+                        u64::from((code0 + ((j as u32) << 3)) | (a >> TF_ON_SHIFT & 1)) << 32;
+                    if let Some(slot) = buf.get_mut(len) {
+                        *slot = RawEvent(code | u64::from(a & TF_TIME));
+                    }
+                    len += (a >> TF_FIRES_SHIFT) as usize & 1;
+                    if let Some(slot) = buf.get_mut(len) {
+                        *slot = RawEvent(code | u64::from(b & TF_TIME));
+                    }
+                    len += (b >> TF_FIRES_SHIFT) as usize & 1;
+                }
+                raw.len = len;
+                continue;
+            }
+            // Some pixel crosses three levels or more: one at a time.
+            for (j, (&a, &b)) in tf1s.iter().zip(tf2s).enumerate() {
+                let code = (code0 + ((j as u32) << 3)) | (a >> TF_ON_SHIFT & 1);
+                for tf in [a, b] {
+                    if tf & TF_FIRES != 0 {
+                        raw.push(RawEvent::new(tf & TF_TIME, code));
+                    }
+                }
+                let x = k * EMIT_CHUNK + j;
+                if a & TF_MORE != 0
+                    && let (Some(lr), Some(&l0), Some(&l1), Some(&con), Some(&coff)) = (
+                        l_ref.get_mut(x),
+                        self.l0_row.get(x),
+                        log_row.get(x),
+                        c_on.get(x),
+                        c_off.get(x),
+                    )
+                {
+                    let c = if code & 1 != 0 { con } else { -coff };
+                    more_crossings(lr, l0, l1, c, dt, code, raw);
+                }
+            }
         }
-        self.counts.signal += fired;
+        self.counts.signal += (raw.len - start) as u64;
     }
 
     /// Refractory period and/or noise on.
@@ -384,28 +609,30 @@ impl Band {
                 gather_noise(n, (y * w + x) as u64, step, t1_rel, &mut self.noise_events);
                 *next = n.next_any_us;
             }
-            let xy = x as u32 | ((y as u32) << 16);
+            let code = raw_code(r, x);
             let ready = self.ready_us.get(i).copied().unwrap_or(i64::MIN);
-            let Some(p) = self.pixels.get_mut(i) else {
+            let Some(mut p) = self.px.get(i) else {
                 continue;
             };
             if model.refractory_us == 0 && self.noise_events.is_empty() {
-                self.counts.signal +=
-                    pixel_fast(p, l1, xy, step.dt_us, &mut self.raw, &mut self.hist);
+                let before = self.raw.len;
+                pixel_fast(&mut p, l1, code, step.dt_us, &mut self.raw);
+                self.px.set(i, &p);
+                self.counts.signal += (self.raw.len - before) as u64;
                 continue;
             }
             let ready = pixel_general(
-                p,
+                &mut p,
                 l1,
                 ready,
                 model.refractory_us,
                 &self.noise_events,
                 step,
-                xy,
+                code,
                 &mut self.raw,
-                &mut self.hist,
                 &mut self.counts,
             );
+            self.px.set(i, &p);
             if let Some(rd) = self.ready_us.get_mut(i) {
                 *rd = ready;
             }
@@ -413,26 +640,159 @@ impl Band {
     }
 }
 
-/// One pixel over one interval without refractory period or noise events:
-/// every crossing of `L_ref + k·C_on` (or `− k·C_off`) between the previous
-/// sample and `l1`, at its linearly interpolated time. Returns the count.
-#[inline(always)]
-fn pixel_fast(
-    p: &mut Pixel,
-    l1: f32,
-    xy: u32,
+/// Pixels per run of the emit pass (a run where nothing fired is skipped).
+const EMIT_CHUNK: usize = 16;
+
+/// Longest interval for which [`crossing_pass`] computes crossing times in
+/// f32, µs: there the time's rounding error stays under 0.01 µs (relative
+/// error ~2^-23 of Δt), so a stamp can differ from exact arithmetic only
+/// where the crossing falls within 0.01 µs of a tick. Longer intervals use
+/// the f64 path.
+const F32_TIME_MAX_US: u32 = 1 << 16;
+
+/// [`crossing_pass`] output per pixel and crossing: the time offset in the
+/// low bits, then the flags: fired, (first crossing only) first event ON
+/// and more than two crossings.
+const TF_TIME: u32 = (1 << 29) - 1;
+const TF_FIRES_SHIFT: u32 = 29;
+const TF_ON_SHIFT: u32 = 30;
+const TF_FIRES: u32 = 1 << TF_FIRES_SHIFT;
+const TF_MORE: u32 = 1 << 31;
+
+/// Moves every pixel of a row to its new log signal `l1` and applies its
+/// first two threshold crossings, if any: `L_ref` becomes the last level
+/// crossed, `l0_row` gets the previous signal, `tf_row` and `tf2_row` the
+/// two crossings' time offsets (µs in `[1, Δt]`, meaningless where it did
+/// not fire) with the `TF_*` flags. Two, because a pixel on a strong edge
+/// often crosses twice in a sample interval (10 % of the firing pixels of
+/// the benchmark grating); a third crossing is rare and left to
+/// [`more_crossings`]. Straight-line f32 code with 32-bit outputs on
+/// equal-length slices, so it compiles to 4-lane SIMD (64-bit outputs
+/// would halve the lanes); a scalar float select would compile to a jump
+/// on x86, and whether a textured pixel fires is a coin flip that the
+/// branch predictor loses. Needs Δt ≤ [`F32_TIME_MAX_US`].
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn crossing_pass(
+    l1_row: &[f32],
+    l_ref: &mut [f32],
+    l_prev: &mut [f32],
+    c_on: &[f32],
+    c_off: &[f32],
     dt_us: u32,
-    raw: &mut Vec<RawEvent>,
-    hist: &mut [u32],
-) -> u64 {
+    l0_row: &mut [f32],
+    tf_row: &mut [u32],
+    tf2_row: &mut [u32],
+) {
+    let dt = dt_us as f32;
+    let n = l1_row
+        .len()
+        .min(l_ref.len())
+        .min(l_prev.len())
+        .min(c_on.len())
+        .min(c_off.len())
+        .min(l0_row.len())
+        .min(tf_row.len())
+        .min(tf2_row.len());
+    // Re-slicing to one length lets the compiler drop the bounds checks.
+    let (l1_row, l_ref, l_prev) = (&l1_row[..n], &mut l_ref[..n], &mut l_prev[..n]);
+    let (c_on, c_off) = (&c_on[..n], &c_off[..n]);
+    let (l0_row, tf_row, tf2_row) = (&mut l0_row[..n], &mut tf_row[..n], &mut tf2_row[..n]);
+    for i in 0..n {
+        let l1 = l1_row[i];
+        let l0 = l_prev[i];
+        let lr = l_ref[i];
+        l_prev[i] = l1;
+        l0_row[i] = l0;
+        let on = lr + c_on[i] <= l1;
+        let c = if on { c_on[i] } else { -c_off[i] };
+        // Crossing k (from 1) is at level L_ref + k·c.
+        let beyond = |level: f32| (on & (level <= l1)) | (!on & (level >= l1));
+        let level = lr + c;
+        let next = level + c;
+        let fires = on | (lr - c_off[i] >= l1);
+        let fires2 = fires & beyond(next);
+        let more = fires2 & beyond(next + c);
+        l_ref[i] = if fires2 {
+            next
+        } else if fires {
+            level
+        } else {
+            lr
+        };
+        tf_row[i] = crossing_time(level, l0, l1, dt)
+            | u32::from(fires) << TF_FIRES_SHIFT
+            | u32::from(on) << TF_ON_SHIFT
+            | u32::from(more) << 31;
+        tf2_row[i] = crossing_time(next, l0, l1, dt) | u32::from(fires2) << TF_FIRES_SHIFT;
+    }
+}
+
+/// Time offset of the crossing of `level` on the linear ramp from `l0` at
+/// 0 to `l1` at `dt` µs: the first µs tick at or after it, clamped into
+/// `[1, dt]` (NaN, from a flat ramp, gives 1). Crossing k (from 1) is at
+/// level `L_ref + k·c`, so the times of one pixel's crossings increase
+/// with k. f32, `dt` ≤ [`F32_TIME_MAX_US`]; branch-free.
+#[inline(always)]
+fn crossing_time(level: f32, l0: f32, l1: f32, dt: f32) -> u32 {
+    // 2^23: adding it to a float in [0, 2^23) rounds that float to an
+    // integer, which then sits in the low mantissa bits.
+    const ROUND: f32 = 8_388_608.0;
+    let t = (level - l0) * (dt / (l1 - l0));
+    // `if` rather than `max`/`min`: one SIMD max/min each, and a NaN
+    // fails the first comparison.
+    let t = if t > 1.0 { t } else { 1.0 };
+    let t = if t < dt { t } else { dt };
+    // ceil(t) with float arithmetic only: `as` conversions saturate and
+    // compile to scalar code with branches.
+    let nearest = (t + ROUND) - ROUND;
+    let ceil = nearest + if nearest < t { 1.0 } else { 0.0 };
+    (ceil + ROUND).to_bits() - ROUND.to_bits()
+}
+
+/// The third and later crossings of a pixel whose first two
+/// [`crossing_pass`] applied: `l_ref` is the last level it crossed, `c`
+/// the step (`+C_on` or `−C_off`).
+#[cold]
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn more_crossings(l_ref: &mut f32, l0: f32, l1: f32, c: f32, dt: f32, code: u32, raw: &mut RawBuf) {
+    let mut level = *l_ref + c;
+    loop {
+        let t_off = crossing_time(level, l0, l1, dt);
+        raw.push(RawEvent::new(t_off, code));
+        *l_ref = level;
+        level += c;
+        if (c > 0.0 && level > l1) || (c < 0.0 && level < l1) {
+            break;
+        }
+    }
+}
+
+/// The event time for a crossing at `t_rel` µs after the interval start:
+/// the first µs tick at or after it, clamped into `[1, Δt]` (NaN → 1).
+#[inline(always)]
+fn time_offset(t_rel: f64, dt_us: u32) -> u32 {
+    // `ceil` by hand: without SSE4.1 `f64::ceil` is a libm call.
+    let t = t_rel.max(1.0).min(f64::from(dt_us));
+    let i = t as u32;
+    i + u32::from(f64::from(i) < t)
+}
+
+/// One pixel over one interval without refractory period or noise events,
+/// in f64 time arithmetic (any Δt): every crossing of `L_ref + k·C_on` (or
+/// `− k·C_off`) between the previous sample and `l1`, at its linearly
+/// interpolated time, appended to `raw`.
+#[inline]
+fn pixel_fast(p: &mut Pixel, l1: f32, code: u32, dt_us: u32, raw: &mut RawBuf) {
     let l0 = p.l_prev;
     p.l_prev = l1;
-    let (c, meta, up) = if p.l_ref + p.c_on <= l1 {
-        (p.c_on, 1u8, true)
+    let (c, on) = if p.l_ref + p.c_on <= l1 {
+        (p.c_on, true)
     } else if p.l_ref - p.c_off >= l1 {
-        (-p.c_off, 0u8, false)
+        (-p.c_off, false)
     } else {
-        return 0;
+        return;
     };
     // Crossing k (from 1) is at level L_ref + k·c, time
     // (L_ref + k·c − l0)·Δt/(l1 − l0): an arithmetic progression in time.
@@ -440,22 +800,17 @@ fn pixel_fast(
     let mut level = p.l_ref + c;
     let mut t = f64::from(level - l0) * inv;
     let t_step = f64::from(c) * inv;
-    let mut fired = 0;
+    let code = code | u32::from(on);
     loop {
         let t_off = time_offset(t, dt_us);
-        raw.push(RawEvent { t_off, xy, meta });
-        if let Some(h) = hist.get_mut(t_off as usize) {
-            *h += 1;
-        }
-        fired += 1;
+        raw.push(RawEvent::new(t_off, code));
         p.l_ref = level;
         level += c;
         t += t_step;
-        if (up && level > l1) || (!up && level < l1) {
+        if (on && level > l1) || (!on && level < l1) {
             break;
         }
     }
-    fired
 }
 
 /// Append the noise events of one pixel in `(t0, t1]` to `out`, sorted by
@@ -507,9 +862,8 @@ fn pixel_general(
     refractory_us: i64,
     noise: &[NoiseEvent],
     step: &Step,
-    xy: u32,
-    raw: &mut Vec<RawEvent>,
-    hist: &mut [u32],
+    code: u32,
+    raw: &mut RawBuf,
     counts: &mut EventCounts,
 ) -> i64 {
     let l0 = p.l_prev;
@@ -520,14 +874,7 @@ fn pixel_general(
     let inv = dt_f / slope;
     let mut next_noise = noise.iter().peekable();
     let mut emit = |t_off: u32, on: bool, label: EventLabel, counts: &mut EventCounts| {
-        raw.push(RawEvent {
-            t_off,
-            xy,
-            meta: meta(on, label),
-        });
-        if let Some(h) = hist.get_mut(t_off as usize) {
-            *h += 1;
-        }
+        raw.push(RawEvent::new(t_off, code | u32::from(meta(on, label))));
         counts.count(label);
     };
     loop {
@@ -602,12 +949,28 @@ pub struct EventSimulator {
     noise_seed: u64,
     pending_phase: bool,
     totals: EventCounts,
-    sort_scratch: Vec<RawEvent>,
+    /// The merge's scratch: this interval's events in time order.
+    sort_scratch: Vec<SortedEvent>,
+    /// Start of each time bin in `sort_scratch`, and the total.
+    bin_start: Vec<u32>,
+    /// The comparison-sort fallback's scratch.
+    sort_pairs: Vec<(u32, SortedEvent)>,
     merge_tasks: Vec<MergeTask>,
 }
 
-/// One thread's share of the parallel merge: the bins `[bin_lo, bin_hi)`,
-/// which land in `[out_lo, out_hi)` of the time-sorted scratch.
+/// The merge's time-sorted form of an event: `x | y << 16 | meta << 32`.
+type SortedEvent = u64;
+
+/// A band's raw event in the merge's form (`row0_shifted` = first row << 16).
+#[inline(always)]
+fn sorted_event(e: &RawEvent, row0_shifted: u32) -> SortedEvent {
+    // (r << 16 | x) + row0 << 16 = y << 16 | x.
+    let code = e.code();
+    u64::from((code >> 3).wrapping_add(row0_shifted)) | u64::from(code & 7) << 32
+}
+
+/// One thread's share of the parallel scatter: the bins `[bin_lo, bin_hi)`,
+/// which land in `[out_lo, …)` of the time-sorted scratch.
 #[derive(Debug, Clone, Default)]
 struct MergeTask {
     bin_lo: usize,
@@ -618,17 +981,18 @@ struct MergeTask {
 }
 
 impl MergeTask {
-    fn scatter(&mut self, out: &mut [RawEvent], bands: &[Band]) {
+    fn scatter(&mut self, out: &mut [SortedEvent], bands: &[Band]) {
         let nb = self.bin_hi - self.bin_lo;
         for (k, band) in bands.iter().enumerate() {
             let Some(cur) = self.cursors.get_mut(k * nb..(k + 1) * nb) else {
                 continue;
             };
-            for e in &band.raw {
-                let b = (e.t_off as usize).wrapping_sub(self.bin_lo);
+            let row0_shifted = (band.row0 as u32) << 16;
+            for e in band.raw.events() {
+                let b = (e.t_off() as usize).wrapping_sub(self.bin_lo);
                 if let Some(c) = cur.get_mut(b) {
                     if let Some(dst) = out.get_mut((*c as usize).wrapping_sub(self.out_lo)) {
-                        *dst = *e;
+                        *dst = sorted_event(e, row0_shifted);
                     }
                     *c += 1;
                 }
@@ -639,7 +1003,7 @@ impl MergeTask {
 
 /// Run the merge tasks in parallel on disjoint parts of `out` (recursive
 /// halving with `rayon::join`: no allocation).
-fn scatter_tasks(tasks: &mut [MergeTask], out: &mut [RawEvent], bands: &[Band]) {
+fn scatter_tasks(tasks: &mut [MergeTask], out: &mut [SortedEvent], bands: &[Band]) {
     match tasks {
         [] => {}
         [one] => one.scatter(out, bands),
@@ -656,45 +1020,30 @@ fn scatter_tasks(tasks: &mut [MergeTask], out: &mut [RawEvent], bands: &[Band]) 
     }
 }
 
-/// Split time-sorted packed events into the SoA output slices, in parallel
-/// halves down to 64 k events.
-fn fill_soa(
-    src: &[RawEvent],
-    t0_us: i64,
-    t: &mut [i64],
-    x: &mut [u16],
-    y: &mut [u16],
-    on: &mut [bool],
-    labels: &mut [EventLabel],
+/// Events per block of the split into output arrays: small enough that a
+/// block read four times stays in L1.
+const SPLIT_BLOCK: usize = 2048;
+
+/// Append the coordinates, polarities and labels of time-sorted events.
+/// `all_signal`: no noise this interval, so the labels are a fill.
+fn extend_fields(
+    sorted: &[SortedEvent],
+    x: &mut Vec<u16>,
+    y: &mut Vec<u16>,
+    on: &mut Vec<bool>,
+    labels: &mut Vec<EventLabel>,
+    all_signal: bool,
 ) {
-    if src.len() > 1 << 16 {
-        let m = src.len() / 2;
-        let (sa, sb) = src.split_at(m);
-        let (ta, tb) = t.split_at_mut(m.min(t.len()));
-        let (xa, xb) = x.split_at_mut(m.min(x.len()));
-        let (ya, yb) = y.split_at_mut(m.min(y.len()));
-        let (oa, ob) = on.split_at_mut(m.min(on.len()));
-        let (la, lb) = labels.split_at_mut(m.min(labels.len()));
-        rayon::join(
-            || fill_soa(sa, t0_us, ta, xa, ya, oa, la),
-            || fill_soa(sb, t0_us, tb, xb, yb, ob, lb),
-        );
-        return;
+    for block in sorted.chunks(SPLIT_BLOCK) {
+        x.extend(block.iter().map(|&e| e as u16));
+        y.extend(block.iter().map(|&e| (e >> 16) as u16));
+        on.extend(block.iter().map(|&e| (e >> 32) & 1 == 1));
+        if !all_signal {
+            labels.extend(block.iter().map(|&e| label_from_meta((e >> 32) as u8)));
+        }
     }
-    for (e, d) in src.iter().zip(t) {
-        *d = t0_us + i64::from(e.t_off);
-    }
-    for (e, d) in src.iter().zip(x) {
-        *d = e.xy as u16;
-    }
-    for (e, d) in src.iter().zip(y) {
-        *d = (e.xy >> 16) as u16;
-    }
-    for (e, d) in src.iter().zip(on) {
-        *d = e.meta & 1 == 1;
-    }
-    for (e, d) in src.iter().zip(labels) {
-        *d = label_from_meta(e.meta);
+    if all_signal {
+        labels.resize(labels.len() + sorted.len(), EventLabel::Signal);
     }
 }
 
@@ -724,7 +1073,7 @@ impl EventSimulator {
         while row0 < height {
             let rows = band_rows.min(height - row0);
             let n = rows * width;
-            let mut pixels = Vec::with_capacity(n);
+            let mut px = PixelState::default();
             let mut noise = Vec::new();
             for i in 0..n {
                 let pix = (row0 * width + i) as u64;
@@ -732,7 +1081,7 @@ impl EventSimulator {
                     let z = normal(hash(seed, stream_a, pix, 0), hash(seed, stream_b, pix, 0));
                     (nominal + config.threshold_sigma * z).max(config.threshold_floor) as f32
                 };
-                pixels.push(Pixel {
+                px.push(Pixel {
                     l_ref: 0.0,
                     l_prev: 0.0,
                     c_on: draw(
@@ -779,7 +1128,7 @@ impl EventSimulator {
                 row0,
                 rows,
                 width,
-                pixels,
+                px,
                 ready_us: if model.refractory_us > 0 {
                     vec![i64::MIN; n]
                 } else {
@@ -788,7 +1137,10 @@ impl EventSimulator {
                 noise_next_us: vec![f64::INFINITY; noise.len()],
                 noise,
                 log_row: vec![0.0; width],
-                raw: Vec::new(),
+                l0_row: vec![0.0; width],
+                tf_row: vec![0; width],
+                tf2_row: vec![0; width],
+                raw: RawBuf::default(),
                 hist: Vec::new(),
                 noise_events: Vec::new(),
                 counts: EventCounts::default(),
@@ -808,6 +1160,8 @@ impl EventSimulator {
             pending_phase: false,
             totals: EventCounts::default(),
             sort_scratch: Vec::new(),
+            bin_start: Vec::new(),
+            sort_pairs: Vec::new(),
             merge_tasks: Vec::new(),
         })
     }
@@ -854,7 +1208,7 @@ impl EventSimulator {
             return None;
         }
         let (b, i) = self.locate(x, y)?;
-        let p = self.bands.get(b)?.pixels.get(i)?;
+        let p = self.bands.get(b)?.px.get(i)?;
         Some((p.c_on, p.c_off))
     }
 
@@ -866,7 +1220,7 @@ impl EventSimulator {
             return None;
         }
         let (b, i) = self.locate(x, y)?;
-        Some(self.bands.get(b)?.pixels.get(i)?.l_ref)
+        Some(self.bands.get(b)?.px.get(i)?.l_ref)
     }
 
     fn locate(&self, x: usize, y: usize) -> Option<(usize, usize)> {
@@ -903,9 +1257,9 @@ impl EventSimulator {
         for band in &self.bands {
             for r in 0..band.rows {
                 self.model.log_row(luminance.row(band.row0 + r), &mut row);
-                let px = &band.pixels[r * self.width..(r + 1) * self.width];
-                for (p, &l) in px.iter().zip(&row) {
-                    max = max.max((l - p.l_prev).abs());
+                let prevs = band.px.l_prev.get(band.row_range(r)).unwrap_or_default();
+                for (&lp, &l) in prevs.iter().zip(&row) {
+                    max = max.max((l - lp).abs());
                 }
             }
         }
@@ -1023,14 +1377,17 @@ impl EventSimulator {
     /// `advance` through a few frames up to `t`, discarding their events
     /// (T = 8 ms: +1 % with eight 1 ms frames, +7 % with one frame; see
     /// `tests/modes.rs`). On rendered forest frames the bias is much larger
-    /// (about +140 % cold, +105 % with that burn-in, `tests/rendered.rs`):
-    /// their log signal wanders back and forth by less than C, which a
-    /// sensor's hysteresis swallows and a fresh phase cannot know about.
-    /// There, carry the state instead: keep one simulator across windows
-    /// and `advance` it to each window's start in one coarse step (events
-    /// discarded), then through the window: +1 % with 20 ms gaps.
-    /// u comes from
-    /// a counter-based hash of `(seed, window_index, pixel)`, and the noise
+    /// (about +120 % cold, `tests/rendered.rs`): their low-contrast
+    /// textures make a pixel's log signal swing back and forth by less than
+    /// C over tens of ms, which a sensor's hysteresis swallows and a fresh
+    /// phase cannot know about. The burn-in must then cover those swings:
+    /// T = 40 ms in 4 steps +22 %, T = 160 ms in 8 steps 0 % (against a
+    /// continuous run started in the steady state). That costs eight extra
+    /// samples per window; carrying the state is cheaper and exact: keep
+    /// one simulator across windows and `advance` it to each window's
+    /// start in one coarse step (events discarded), then through the
+    /// window (+1 % with 20 ms gaps, the same per-window event frames).
+    /// u comes from a counter-based hash of `(seed, window_index, pixel)`, and the noise
     /// clocks restart with draws keyed by `window_index`, so every window
     /// is reproducible on its own.
     pub fn reset_random_phase(
@@ -1103,115 +1460,127 @@ impl EventSimulator {
         Ok(())
     }
 
-    /// Stable sort of the bands' events by time offset into `out`.
+    /// Stable sort of the bands' events by time offset into `out`: a
+    /// counting sort (the bands counted their events per µs) into one
+    /// packed scratch array, which is then split into the output arrays
+    /// in sequential passes (scattering into five arrays at once would
+    /// keep five times as many cache lines in flight).
     fn merge(&mut self, step: &Step, out: &mut EventBuffer) {
         if out.labels.len() != out.len() {
             out.labels.resize(out.len(), EventLabel::Signal);
         }
-        let n: usize = self.bands.iter().map(|b| b.raw.len()).sum();
-        // Scatter the packed events into time order first (one stream per
-        // time bin, 12 bytes each), then split them into the SoA output in
-        // sequential passes: much kinder to the caches than scattering into
-        // five arrays at once.
+        let n: usize = self.bands.iter().map(|b| b.raw.len).sum();
+        let t0 = step.t0_us;
+        let all_signal = !self.model.noise;
         let threads = rayon::current_num_threads().min(8);
         let parallel = threads > 1 && n > 1 << 17;
-        let sorted = &mut self.sort_scratch;
-        if step.use_hist {
-            if sorted.len() < n {
-                sorted.resize(
-                    n,
-                    RawEvent {
-                        t_off: 0,
-                        xy: 0,
-                        meta: 0,
-                    },
+        if !step.use_hist {
+            // Too many time bins for a counting sort (a long interval).
+            let pairs = &mut self.sort_pairs;
+            pairs.clear();
+            for b in &self.bands {
+                let row0_shifted = (b.row0 as u32) << 16;
+                pairs.extend(
+                    b.raw
+                        .events()
+                        .iter()
+                        .map(|e| (e.t_off(), sorted_event(e, row0_shifted))),
                 );
             }
-            // Exclusive prefix sums, bin-major then band-major: the start of
-            // each (bin, band) run.
-            let mut acc = 0u32;
-            let bins = step.dt_us as usize + 1;
-            for bin in 0..bins {
-                for b in &mut self.bands {
-                    if let Some(h) = b.hist.get_mut(bin) {
-                        let c = *h;
-                        *h = acc;
-                        acc += c;
-                    }
-                }
-            }
-            if parallel {
-                // Bin ranges of about n / threads events each; every task
-                // reads all events and writes its own range.
-                let starts = self.bands.first().map(|b| b.hist.as_slice()).unwrap_or(&[]);
-                self.merge_tasks.resize_with(threads, MergeTask::default);
-                let mut bin_lo = 0;
-                for (j, task) in self.merge_tasks.iter_mut().enumerate() {
-                    let bin_hi = if j + 1 == threads {
-                        bins
-                    } else {
-                        let target = (n * (j + 1) / threads) as u32;
-                        starts.partition_point(|&s| s < target).max(bin_lo)
-                    };
-                    task.bin_lo = bin_lo;
-                    task.bin_hi = bin_hi;
-                    task.out_lo = starts.get(bin_lo).map_or(n, |&s| s as usize);
-                    task.cursors.clear();
-                    for b in &self.bands {
-                        task.cursors
-                            .extend_from_slice(b.hist.get(bin_lo..bin_hi).unwrap_or(&[]));
-                    }
-                    bin_lo = bin_hi;
-                }
-                scatter_tasks(&mut self.merge_tasks, &mut sorted[..n], &self.bands);
-            } else {
-                for b in &mut self.bands {
-                    for e in &b.raw {
-                        if let Some(slot) = b.hist.get_mut(e.t_off as usize) {
-                            if let Some(dst) = sorted.get_mut(*slot as usize) {
-                                *dst = *e;
-                            }
-                            *slot += 1;
-                        }
-                    }
-                }
-            }
-        } else {
-            sorted.clear();
-            for b in &self.bands {
-                sorted.extend_from_slice(&b.raw);
-            }
             // Stable: ties keep the pixel order of the concatenation.
-            sorted.sort_by_key(|e| e.t_off);
-        }
-        if parallel {
-            let base = out.len();
-            let total = base + n;
-            out.t_us.resize(total, 0);
-            out.x.resize(total, 0);
-            out.y.resize(total, 0);
-            out.on.resize(total, false);
-            out.labels.resize(total, EventLabel::Signal);
-            fill_soa(
-                &sorted[..n],
-                step.t0_us,
-                &mut out.t_us[base..],
-                &mut out.x[base..],
-                &mut out.y[base..],
-                &mut out.on[base..],
-                &mut out.labels[base..],
-            );
+            pairs.sort_by_key(|&(t, _)| t);
+            out.t_us
+                .extend(pairs.iter().map(|&(t, _)| t0 + i64::from(t)));
+            self.sort_scratch.clear();
+            self.sort_scratch.extend(pairs.iter().map(|&(_, e)| e));
+            let EventBuffer {
+                x, y, on, labels, ..
+            } = out;
+            extend_fields(&self.sort_scratch, x, y, on, labels, all_signal);
             return;
         }
-        let sorted = &sorted[..n.min(sorted.len())];
-        let t0 = step.t0_us;
-        out.t_us
-            .extend(sorted.iter().map(|e| t0 + i64::from(e.t_off)));
-        out.x.extend(sorted.iter().map(|e| e.xy as u16));
-        out.y.extend(sorted.iter().map(|e| (e.xy >> 16) as u16));
-        out.on.extend(sorted.iter().map(|e| e.meta & 1 == 1));
-        out.labels
-            .extend(sorted.iter().map(|e| label_from_meta(e.meta)));
+        // Exclusive prefix sums, bin-major then band-major, give the start
+        // of each (bin, band) run; `bin_start` keeps the start of each bin
+        // (and the total) for the timestamps.
+        let bins = step.dt_us as usize + 1;
+        self.bin_start.clear();
+        let mut acc = 0u32;
+        for bin in 0..bins {
+            self.bin_start.push(acc);
+            for b in &mut self.bands {
+                if let Some(h) = b.hist.get_mut(bin) {
+                    let c = *h;
+                    *h = acc;
+                    acc += c;
+                }
+            }
+        }
+        self.bin_start.push(acc);
+        if self.sort_scratch.len() < n {
+            self.sort_scratch.resize(n, 0);
+        }
+        let sorted = &mut self.sort_scratch[..n];
+        if parallel {
+            // Bin ranges of about n / threads events each; every task
+            // reads all events and writes its own range.
+            let starts = &self.bin_start;
+            self.merge_tasks.resize_with(threads, MergeTask::default);
+            let mut bin_lo = 0;
+            for (j, task) in self.merge_tasks.iter_mut().enumerate() {
+                let bin_hi = if j + 1 == threads {
+                    bins
+                } else {
+                    let target = (n * (j + 1) / threads) as u32;
+                    starts.partition_point(|&s| s < target).clamp(bin_lo, bins)
+                };
+                task.bin_lo = bin_lo;
+                task.bin_hi = bin_hi;
+                task.out_lo = starts.get(bin_lo).map_or(n, |&s| s as usize);
+                task.cursors.clear();
+                for b in &self.bands {
+                    task.cursors
+                        .extend_from_slice(b.hist.get(bin_lo..bin_hi).unwrap_or(&[]));
+                }
+                bin_lo = bin_hi;
+            }
+            scatter_tasks(&mut self.merge_tasks, sorted, &self.bands);
+        } else {
+            for b in &mut self.bands {
+                let row0_shifted = (b.row0 as u32) << 16;
+                for e in b.raw.events() {
+                    if let Some(slot) = b.hist.get_mut(e.t_off() as usize) {
+                        if let Some(dst) = sorted.get_mut(*slot as usize) {
+                            *dst = sorted_event(e, row0_shifted);
+                        }
+                        *slot += 1;
+                    }
+                }
+            }
+        }
+        let sorted = &self.sort_scratch[..n];
+        let starts = &self.bin_start;
+        let EventBuffer {
+            t_us,
+            x,
+            y,
+            on,
+            labels,
+        } = out;
+        let times = |t_us: &mut Vec<i64>| {
+            for (bin, run) in starts.windows(2).enumerate() {
+                let count = run[1].saturating_sub(run[0]) as usize;
+                t_us.extend(std::iter::repeat_n(t0 + bin as i64, count));
+            }
+        };
+        if parallel {
+            rayon::join(
+                || times(t_us),
+                || extend_fields(sorted, x, y, on, labels, all_signal),
+            );
+        } else {
+            times(t_us);
+            extend_fields(sorted, x, y, on, labels, all_signal);
+        }
     }
 }
 

@@ -315,3 +315,66 @@ fn parallel_merge_matches_sequential_on_full_frames() {
     assert!(run(2) == one, "2 threads differ");
     assert!(run(3) == one, "3 threads differ");
 }
+
+/// The SIMD path (no noise, no refractory period: f32 crossing times, up
+/// to two crossings per pass) against the scalar per-pixel path (f64
+/// times), which a noise mechanism that never fires switches on. Fast
+/// motion and a low threshold give three or more crossings per interval
+/// too. Same events per pixel, in the same order and polarity; stamps
+/// equal except where the crossing falls within rounding of a µs tick.
+#[test]
+fn simd_path_matches_scalar_path() {
+    let (w, h) = (83, 41);
+    let base = EsimConfig {
+        contrast_threshold_on: 0.05,
+        contrast_threshold_off: 0.07,
+        ..EsimConfig::default()
+    };
+    let mut scalar = base.clone();
+    // One hot pixel in 10^12: none on this sensor, but the general path runs.
+    scalar.noise.hot_pixel_fraction = 1e-12;
+    let run = |cfg: &EsimConfig| {
+        let mut sim = EventSimulator::new(w, h, cfg, 9).unwrap();
+        let mut frame = Image::default();
+        translating_texture(w, h, 0.0, 0.0, 3, &mut frame);
+        sim.reset(&frame, 0).unwrap();
+        let mut out = EventBuffer::new();
+        for k in 1..=40i64 {
+            let s = 2.5 * k as f64;
+            translating_texture(w, h, s, -0.4 * s, 3, &mut frame);
+            sim.advance(&frame, k * 1000 + (k % 3) * 250, &mut out)
+                .unwrap();
+        }
+        out
+    };
+    let (fast, slow) = (run(&base), run(&scalar));
+    assert_eq!(fast.len(), slow.len());
+    let per_pixel = |b: &EventBuffer| {
+        let mut m = vec![Vec::new(); w * h];
+        for e in b.iter() {
+            m[e.y as usize * w + e.x as usize].push((e.t_us, e.on));
+        }
+        m
+    };
+    let (pf, ps) = (per_pixel(&fast), per_pixel(&slow));
+    let mut differing = 0;
+    let mut multi = 0;
+    for (a, b) in pf.iter().zip(&ps) {
+        assert_eq!(a.len(), b.len());
+        for (x, y) in a.iter().zip(b) {
+            assert_eq!(x.1, y.1);
+            assert!((x.0 - y.0).abs() <= 1, "{x:?} vs {y:?}");
+            differing += usize::from(x.0 != y.0);
+        }
+        // Three events of one pixel within 1 ms: (mostly) three crossings
+        // in one interval.
+        multi += a.windows(3).filter(|t| t[2].0 - t[0].0 < 1000).count();
+    }
+    assert!(fast.len() > 50_000, "{}", fast.len());
+    assert!(multi > 100, "too few triple crossings to test: {multi}");
+    assert!(
+        (differing as f64) < 1e-3 * fast.len() as f64,
+        "{differing} of {} stamps differ",
+        fast.len()
+    );
+}

@@ -1,7 +1,7 @@
 //! Emulation on frames from the built-in renderer: the default forest,
 //! flown straight at the default speed (1.5 m/s, 1 m up, heading +x from
 //! near the default start), at a reduced resolution (256×192, same field of
-//! view) to keep the test fast.
+//! view) to keep the test fast. Window modes against continuous emulation.
 
 // Helpers outside test functions: a failed unwrap is a failed test.
 #![allow(clippy::unwrap_used)]
@@ -37,15 +37,8 @@ fn tile_frame(events: &EventBuffer, w: usize, h: usize, tile: usize) -> Vec<f64>
     f
 }
 
-/// The closed loop's cheap way to keep the sensor's state: sample only each
-/// window's start and end, carrying the state across the gap between
-/// windows with one coarse interval (its events discarded). Against
-/// emulation at 1 kHz throughout: mean count per 1 ms window within 10 %,
-/// Pearson r of the 8×8-tile event frames ≥ 0.8. The random-phase window
-/// mode is measured too and printed (`--nocapture`): on rendered frames it
-/// overcounts by about 2× (see the crate docs), so it is not asserted.
-#[test]
-fn carried_state_agrees_with_continuous_on_rendered_flight() {
+/// 256×192 renders of the straight flight: frame at `t_us`.
+fn flight() -> (usize, usize, impl FnMut(i64) -> Image<f32>) {
     let lens = ThinLens {
         width_px: 256,
         height_px: 192,
@@ -54,25 +47,47 @@ fn carried_state_agrees_with_continuous_on_rendered_flight() {
     let (w, h) = (256usize, 192usize);
     let scene = Scene::generate(&ForestParams::default(), 0).unwrap();
     let mut renderer = Renderer::new(&lens, &RenderConfig::default()).unwrap();
-    // Frame k (1 kHz) at t = k ms, 1 m in from the default start, where
-    // trunks fill the view.
+    // 1 m in from the default start, where trunks fill the view.
     let start = DVec3::new(2.5, 5.0, 1.0);
-    let mut render_at = |t_us: i64| {
+    let render_at = move |t_us: i64| {
         let pose = CameraPose::level(start + DVec3::X * (SPEED_MPS * t_us as f64 * 1e-6), 0.0);
         let mut f = Frame::new(w, h);
         renderer.render(&scene, &pose, &mut f).unwrap();
         f.luminance
     };
-    let (gap_ms, n_windows) = (20i64, 6i64);
-    let last_ms = gap_ms * n_windows;
-    let frames: Vec<Image<f32>> = (0..=last_ms).map(|k| render_at(k * 1000)).collect();
-    // The reference must be in its steady state: most of the image moves
-    // well under 0.1 px/ms, so it first flies 0.3 m (200 ms, sampled every
-    // 5 ms), then runs at 1 kHz.
-    let cfg = EsimConfig::default();
-    let mut cont = EventSimulator::new(w, h, &cfg, 1).unwrap();
+    (w, h, render_at)
+}
+
+const GAP_MS: i64 = 20;
+const N_WINDOWS: i64 = 6;
+
+/// The 1 ms windows `(k, k + 1]` ms compared.
+fn windows() -> Vec<i64> {
+    (0..N_WINDOWS).map(|i| i * GAP_MS + GAP_MS / 2).collect()
+}
+
+/// Continuous emulation at 1 kHz over the windows, after a 200 ms lead-in
+/// sampled every 5 ms (the flight covers 0.3 m in it). `steady_start`:
+/// the lead-in starts from a random phase (each pixel somewhere in its
+/// threshold interval, as in a sensor that has been running for long)
+/// instead of `reset` (every pixel exactly at its reference, which a
+/// slowly changing pixel keeps for longer than the lead-in). Returns the
+/// simulator at t = 0 and the events of each window.
+fn continuous(
+    w: usize,
+    h: usize,
+    frames: &[Image<f32>],
+    render_at: &mut impl FnMut(i64) -> Image<f32>,
+    steady_start: bool,
+) -> (EventSimulator, Vec<EventBuffer>) {
+    let mut cont = EventSimulator::new(w, h, &EsimConfig::default(), 1).unwrap();
     let mut scratch = EventBuffer::new();
-    cont.reset(&render_at(-200_000), -200_000).unwrap();
+    if steady_start {
+        cont.reset_random_phase(&render_at(-200_000), -200_000, 999)
+            .unwrap();
+    } else {
+        cont.reset(&render_at(-200_000), -200_000).unwrap();
+    }
     for t_us in (-195_000..=0).step_by(5000) {
         let f = if t_us == 0 {
             frames[0].clone()
@@ -81,13 +96,11 @@ fn carried_state_agrees_with_continuous_on_rendered_flight() {
         };
         cont.advance(&f, t_us, &mut scratch).unwrap();
     }
-    let steady = cont.clone();
-    let windows: Vec<i64> = (0..n_windows).map(|i| i * gap_ms + gap_ms / 2).collect();
-
-    // Reference: every frame; keep the events of each window (k, k + 1] ms.
+    let at_zero = cont.clone();
+    let windows = windows();
     let mut reference = Vec::new();
     let mut ev = EventBuffer::new();
-    for k in 1..=last_ms {
+    for k in 1..frames.len() as i64 {
         ev.clear();
         cont.advance(&frames[k as usize], k * 1000, &mut ev)
             .unwrap();
@@ -95,31 +108,65 @@ fn carried_state_agrees_with_continuous_on_rendered_flight() {
             reference.push(ev.clone());
         }
     }
-    let compare = |name: &str, got: &[EventBuffer]| {
-        let n_ref: usize = reference.iter().map(EventBuffer::len).sum();
-        let n_got: usize = got.iter().map(EventBuffer::len).sum();
-        let r = reference
-            .iter()
-            .zip(got)
-            .map(|(a, b)| pearson(&tile_frame(a, w, h, 8), &tile_frame(b, w, h, 8)))
-            .sum::<f64>()
-            / got.len() as f64;
-        let (mr, mg) = (
-            n_ref as f64 / got.len() as f64,
-            n_got as f64 / got.len() as f64,
-        );
-        println!(
-            "rendered flight, {name}: mean per 1 ms window {mg:.0} vs 1 kHz continuous {mr:.0} \
-             ({:+.1} %), r(8×8 tiles) {r:.3}",
-            100.0 * (mg / mr - 1.0)
-        );
-        (mr, mg, r)
-    };
+    (at_zero, reference)
+}
 
-    // Carried state: the window's start and end only.
+/// Mean events per window of `got` and of `reference`, the mean over
+/// windows of Pearson r of their 8×8-tile event frames, and r of the
+/// 8×8-tile frames accumulated over all windows; printed with `name`.
+fn compare(
+    name: &str,
+    w: usize,
+    h: usize,
+    reference: &[EventBuffer],
+    got: &[EventBuffer],
+) -> (f64, f64, f64, f64) {
+    let n_ref: usize = reference.iter().map(EventBuffer::len).sum();
+    let n_got: usize = got.iter().map(EventBuffer::len).sum();
+    let r = reference
+        .iter()
+        .zip(got)
+        .map(|(a, b)| pearson(&tile_frame(a, w, h, 8), &tile_frame(b, w, h, 8)))
+        .sum::<f64>()
+        / got.len() as f64;
+    let accumulate = |bufs: &[EventBuffer]| {
+        let mut acc = vec![0.0; (w / 8) * (h / 8)];
+        for b in bufs {
+            for (a, v) in acc.iter_mut().zip(tile_frame(b, w, h, 8)) {
+                *a += v;
+            }
+        }
+        acc
+    };
+    let r_acc = pearson(&accumulate(reference), &accumulate(got));
+    let (mr, mg) = (
+        n_ref as f64 / got.len() as f64,
+        n_got as f64 / got.len() as f64,
+    );
+    println!(
+        "rendered flight, {name}: mean per 1 ms window {mg:.0} vs {mr:.0} ({:+.1} %), \
+         r(8×8 tiles, per window) {r:.3}, r(8×8 tiles, all windows) {r_acc:.3}",
+        100.0 * (mg / mr - 1.0)
+    );
+    (mr, mg, r, r_acc)
+}
+
+/// The closed loop's cheap way to keep the sensor's state: sample only each
+/// window's start and end, carrying the state across the gap between
+/// windows with one coarse interval (its events discarded). Against
+/// emulation at 1 kHz throughout: mean count per 1 ms window within 10 %,
+/// Pearson r of the 8×8-tile event frames ≥ 0.8.
+#[test]
+fn carried_state_agrees_with_continuous_on_rendered_flight() {
+    let (w, h, mut render_at) = flight();
+    let frames: Vec<Image<f32>> = (0..=GAP_MS * N_WINDOWS)
+        .map(|k| render_at(k * 1000))
+        .collect();
+    let (steady, reference) = continuous(w, h, &frames, &mut render_at, false);
     let mut carried = steady.clone();
+    let (mut scratch, mut ev) = (EventBuffer::new(), EventBuffer::new());
     let mut got = Vec::new();
-    for &k in &windows {
+    for &k in &windows() {
         carried
             .advance(&frames[k as usize], k * 1000, &mut scratch)
             .unwrap();
@@ -129,18 +176,65 @@ fn carried_state_agrees_with_continuous_on_rendered_flight() {
             .unwrap();
         got.push(ev.clone());
     }
-    let (mr, mg, r) = compare(&format!("state carried over {gap_ms} ms gaps"), &got);
+    let name = format!("state carried over {GAP_MS} ms gaps vs continuous");
+    let (mr, mg, r, _) = compare(&name, w, h, &reference, &got);
+    assert!(mr > 100.0, "too few events to compare: {mr}");
+    assert!(
+        (mg / mr - 1.0).abs() < 0.1,
+        "carried {mg} vs continuous {mr}"
+    );
+    assert!(r >= 0.8, "tile correlation {r}");
+}
 
-    // Random phase at every window, cold and with an 8 ms one-frame burn-in.
-    for burn_in_ms in [0i64, 8] {
+/// Random-phase window starts on rendered frames. A fresh random phase
+/// overcounts (about +120 %): the forest's textures are of low contrast,
+/// so as they slide past, a pixel's log signal swings back and forth by
+/// less than C over tens of ms; a sensor's hysteresis swallows those
+/// swings, but a phase drawn toward the threshold in the direction of the
+/// current 1 ms change fires on them with probability |ΔL|/C. The bias
+/// falls as the phase is drawn further back and the pixel is carried
+/// through the recent past in coarse steps (events discarded), which
+/// restores the hysteresis: 8 ms in 1 step +92 %, 40 ms in 4 steps +22 %,
+/// 80 ms in 4 steps +13 %, 160 ms in 8 steps 0 % (all against a
+/// continuous run that started in the steady state, below). The last is
+/// asserted: mean count per window within 10 % and r ≥ 0.8 for the event
+/// maps accumulated over the windows.
+///
+/// Per-window r of 8×8-tile frames is printed, not asserted: with ~150
+/// events over 768 tiles a 1 ms frame is mostly sampling noise, and two
+/// continuous emulations of the same flight that differ only in their
+/// (equally valid) initial phases correlate at r ≈ 0.43 per window. A
+/// bar of 0.8 per window measures whether two runs share their pixels'
+/// exact state, which only carrying the state (test above) achieves; the
+/// assertion below pins that ceiling.
+#[test]
+fn random_phase_with_long_burn_in_agrees_with_steady_continuous() {
+    let (w, h, mut render_at) = flight();
+    let frames: Vec<Image<f32>> = (0..=GAP_MS * N_WINDOWS)
+        .map(|k| render_at(k * 1000))
+        .collect();
+    let (_, cold) = continuous(w, h, &frames, &mut render_at, false);
+    let (_, steady) = continuous(w, h, &frames, &mut render_at, true);
+    let (_, _, r_ceiling, _) = compare(
+        "continuous, random-phase start vs reset start",
+        w,
+        h,
+        &cold,
+        &steady,
+    );
+    let cfg = EsimConfig::default();
+    let (mut scratch, mut ev) = (EventBuffer::new(), EventBuffer::new());
+    let mut result = (0.0, 0.0, 0.0, 0.0);
+    for (burn_in_ms, steps) in [(0i64, 0i64), (40, 4), (160, 8)] {
         let mut win = EventSimulator::new(w, h, &cfg, 1).unwrap();
         let mut got = Vec::new();
-        for &k in &windows {
+        for &k in &windows() {
             let kb = k - burn_in_ms;
-            win.reset_random_phase(&frames[kb as usize], kb * 1000, k as u64)
+            win.reset_random_phase(&render_at(kb * 1000), kb * 1000, k as u64)
                 .unwrap();
-            if burn_in_ms > 0 {
-                win.advance(&frames[k as usize], k * 1000, &mut scratch)
+            for j in 1..=steps {
+                let t_ms = kb + burn_in_ms * j / steps;
+                win.advance(&render_at(t_ms * 1000), t_ms * 1000, &mut scratch)
                     .unwrap();
             }
             ev.clear();
@@ -148,13 +242,19 @@ fn carried_state_agrees_with_continuous_on_rendered_flight() {
                 .unwrap();
             got.push(ev.clone());
         }
-        compare(&format!("random phase, burn-in {burn_in_ms} ms"), &got);
+        let name =
+            format!("random phase, burn-in {burn_in_ms} ms in {steps} steps vs steady continuous");
+        result = compare(&name, w, h, &steady, &got);
     }
-
+    let (mr, mg, _, r_acc) = result;
     assert!(mr > 100.0, "too few events to compare: {mr}");
     assert!(
         (mg / mr - 1.0).abs() < 0.1,
-        "carried {mg} vs continuous {mr}"
+        "random phase with burn-in {mg} vs continuous {mr}"
     );
-    assert!(r >= 0.8, "tile correlation {r}");
+    assert!(r_acc >= 0.8, "accumulated tile correlation {r_acc}");
+    assert!(
+        r_ceiling < 0.8,
+        "two continuous runs now agree per window (r = {r_ceiling}): assert the per-window bar"
+    );
 }

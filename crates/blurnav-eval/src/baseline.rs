@@ -1,26 +1,24 @@
-//! Map sources of the frame-based baselines (`gt-depth`, `flow`): render
-//! through the f/22 lens, turn the frame into an obstacle mask with
-//! `blurnav-baselines`, and hand the mask to the same policy the event
-//! methods use ([`command_from_obstacle_mask`]).
+//! Map sources of the frame-based baselines (`gt-depth`, `flow`,
+//! `onnx-depth`): render through the f/22 lens, turn the frame into an
+//! obstacle mask with `blurnav-baselines`, and hand the mask to the same
+//! policy the event methods use ([`command_from_obstacle_mask`]).
 
 use std::time::Instant;
 
 use blurnav_baselines::{BodyMotion, FlowConfig, FlowObstacles, GtDepthConfig, GtDepthObstacles};
 use blurnav_core::{CameraPose, Image, ThinLens};
-use blurnav_focus::{PerceptionConfig, PolicyState, command_from_obstacle_mask};
+use blurnav_focus::{Command, PerceptionConfig, PolicyState, command_from_obstacle_mask};
 use blurnav_render::{DofMode, Frame, Renderer};
 use blurnav_scene::Scene;
 
 use crate::method::{MapSource, Method, Observation, Snapshot, WindowMotion};
 use crate::{BlurnavConfig, EvalError};
 
-/// `gt-depth`: the renderer's z-depth at the window's start, obstacle
-/// nearer than `Z_f + DoF/2` (the defocus method's in-focus band). The
-/// reference trajectory for path-length increase.
-pub struct GtDepthSource {
+/// What every frame-based source shares: the f/22 renderer and its frame,
+/// the obstacle mask, and the shared policy with its memory.
+struct FrameMethod {
     renderer: Renderer,
     frame: Frame,
-    obstacles: GtDepthObstacles,
     mask: Image<u8>,
     lens: ThinLens,
     perception: PerceptionConfig,
@@ -28,27 +26,61 @@ pub struct GtDepthSource {
     last_target_px: Option<[f32; 2]>,
 }
 
-impl GtDepthSource {
-    /// A source with the configured camera at f/22 and the default band.
-    pub fn new(config: &BlurnavConfig) -> Result<Self, EvalError> {
-        let lens = config
-            .camera
-            .with_f_number(Method::GtDepth.f_number(config));
-        let mut renderer = Renderer::new(&lens, &config.render)?;
-        // Only the depth is read, and depth is the pinhole ray's in every
-        // mode: skip the defocus gather.
-        renderer.set_dof_mode(DofMode::Pinhole);
+impl FrameMethod {
+    fn new(config: &BlurnavConfig, method: Method) -> Result<Self, EvalError> {
+        let lens = config.camera.with_f_number(method.f_number(config));
+        let renderer = Renderer::new(&lens, &config.render)?;
         let (w, h) = (lens.width_px as usize, lens.height_px as usize);
         Ok(Self {
             renderer,
             frame: Frame::new(w, h),
-            obstacles: GtDepthObstacles::new(&GtDepthConfig::default(), &lens)?,
             mask: Image::new(w, h, 0),
             lens,
             perception: config.perception.clone(),
             policy: PolicyState::with_capacity(w),
             last_target_px: None,
         })
+    }
+
+    /// Render the frame at `pose`; returns the wall-clock time, µs.
+    fn render(&mut self, scene: &Scene, pose: &CameraPose) -> Result<f64, EvalError> {
+        let started = Instant::now();
+        self.renderer.render(scene, pose, &mut self.frame)?;
+        Ok(started.elapsed().as_secs_f64() * 1e6)
+    }
+
+    /// The shared policy on the current mask.
+    fn command(&mut self, goal_bearing_rad: (f64, f64)) -> Command {
+        let command = command_from_obstacle_mask(
+            &self.mask,
+            goal_bearing_rad.0,
+            goal_bearing_rad.1,
+            &self.lens,
+            &self.perception,
+            &mut self.policy,
+        );
+        self.last_target_px = command.target_px;
+        command
+    }
+}
+
+/// `gt-depth`: the renderer's z-depth at the window's start, obstacle
+/// nearer than `Z_f + DoF/2` (the defocus method's in-focus band). The
+/// reference trajectory for path-length increase.
+pub struct GtDepthSource {
+    common: FrameMethod,
+    obstacles: GtDepthObstacles,
+}
+
+impl GtDepthSource {
+    /// A source with the configured camera at f/22 and the default band.
+    pub fn new(config: &BlurnavConfig) -> Result<Self, EvalError> {
+        let mut common = FrameMethod::new(config, Method::GtDepth)?;
+        // Only the depth is read, and depth is the pinhole ray's in every
+        // mode: skip the defocus gather.
+        common.renderer.set_dof_mode(DofMode::Pinhole);
+        let obstacles = GtDepthObstacles::new(&GtDepthConfig::default(), &common.lens)?;
+        Ok(Self { common, obstacles })
     }
 }
 
@@ -63,37 +95,27 @@ impl MapSource for GtDepthSource {
         motion: &WindowMotion,
         goal_bearing_rad: (f64, f64),
     ) -> Result<Observation, EvalError> {
+        let c = &mut self.common;
+        let render_us = c.render(scene, &motion.pose)?;
         let started = Instant::now();
-        self.renderer.render(scene, &motion.pose, &mut self.frame)?;
-        let render_us = started.elapsed().as_secs_f64() * 1e6;
-        let started = Instant::now();
-        self.obstacles
-            .compute(&self.frame.depth_m, &mut self.mask)?;
-        let command = command_from_obstacle_mask(
-            &self.mask,
-            goal_bearing_rad.0,
-            goal_bearing_rad.1,
-            &self.lens,
-            &self.perception,
-            &mut self.policy,
-        );
-        let perception_us = started.elapsed().as_secs_f64() * 1e6;
-        self.last_target_px = command.target_px;
+        self.obstacles.compute(&c.frame.depth_m, &mut c.mask)?;
+        let command = c.command(goal_bearing_rad);
         Ok(Observation {
             command,
-            events_in_window: self.frame.depth_m.data.len(),
-            perception_us,
+            events_in_window: c.frame.depth_m.data.len(),
+            perception_us: started.elapsed().as_secs_f64() * 1e6,
             render_us,
             emulate_us: 0.0,
         })
     }
 
     fn snapshot(&self) -> Snapshot<'_> {
+        let c = &self.common;
         Snapshot {
-            luminance: Some(&self.frame.luminance),
+            luminance: Some(&c.frame.luminance),
             event_frame: None,
-            map: Some(&self.frame.depth_m),
-            target_px: self.last_target_px,
+            map: Some(&c.frame.depth_m),
+            target_px: c.last_target_px,
         }
     }
 }
@@ -108,36 +130,24 @@ impl MapSource for GtDepthSource {
 /// an empty window; marking the whole view as obstacle would brake a
 /// robot at rest forever.
 pub struct FlowSource {
-    renderer: Renderer,
-    frame: Frame,
+    common: FrameMethod,
     previous: Image<f32>,
     /// Pose, window start and window index of `previous`.
     previous_at: Option<(CameraPose, i64, u64)>,
     flow: FlowObstacles,
-    mask: Image<u8>,
-    lens: ThinLens,
-    perception: PerceptionConfig,
-    policy: PolicyState,
-    last_target_px: Option<[f32; 2]>,
 }
 
 impl FlowSource {
     /// A source with the configured camera at f/22 and the default flow.
     pub fn new(config: &BlurnavConfig) -> Result<Self, EvalError> {
-        let lens = config.camera.with_f_number(Method::Flow.f_number(config));
-        let renderer = Renderer::new(&lens, &config.render)?;
-        let (w, h) = (lens.width_px as usize, lens.height_px as usize);
+        let common = FrameMethod::new(config, Method::Flow)?;
+        let (w, h) = (common.frame.luminance.width, common.frame.luminance.height);
+        let flow = FlowObstacles::new(&FlowConfig::default(), &common.lens)?;
         Ok(Self {
-            renderer,
-            frame: Frame::new(w, h),
+            common,
             previous: Image::new(w, h, 0.0),
             previous_at: None,
-            flow: FlowObstacles::new(&FlowConfig::default(), &lens)?,
-            mask: Image::new(w, h, 0),
-            lens,
-            perception: config.perception.clone(),
-            policy: PolicyState::with_capacity(w),
-            last_target_px: None,
+            flow,
         })
     }
 
@@ -158,9 +168,8 @@ impl MapSource for FlowSource {
         motion: &WindowMotion,
         goal_bearing_rad: (f64, f64),
     ) -> Result<Observation, EvalError> {
-        let started = Instant::now();
-        self.renderer.render(scene, &motion.pose, &mut self.frame)?;
-        let render_us = started.elapsed().as_secs_f64() * 1e6;
+        let c = &mut self.common;
+        let render_us = c.render(scene, &motion.pose)?;
         let started = Instant::now();
         let consecutive = self.previous_at.filter(|&(_, t_us, index)| {
             index + 1 == motion.window_index && t_us < motion.t_start_us
@@ -169,13 +178,8 @@ impl MapSource for FlowSource {
         if let Some((pose, t_us, _)) = consecutive {
             let dt_s = (motion.t_start_us - t_us) as f64 * 1e-6;
             let body = BodyMotion::from_poses(&pose, &motion.pose, dt_s)?;
-            self.flow.compute(
-                &self.previous,
-                &self.frame.luminance,
-                &body,
-                dt_s,
-                &mut self.mask,
-            )?;
+            self.flow
+                .compute(&self.previous, &c.frame.luminance, &body, dt_s, &mut c.mask)?;
             informative = self
                 .flow
                 .inverse_depth_per_m()
@@ -184,22 +188,19 @@ impl MapSource for FlowSource {
                 .any(|v| !v.is_nan());
         }
         if !informative {
-            self.mask
-                .reset(self.frame.luminance.width, self.frame.luminance.height, 0);
+            let (w, h) = (c.frame.luminance.width, c.frame.luminance.height);
+            c.mask.reset(w, h, 0);
         }
-        let command = command_from_obstacle_mask(
-            &self.mask,
-            goal_bearing_rad.0,
-            goal_bearing_rad.1,
-            &self.lens,
-            &self.perception,
-            &mut self.policy,
-        );
+        if consecutive.is_none() {
+            // Not the next window of one flight (the first step, or a
+            // jump): the policy's memory of earlier views does not apply.
+            c.policy.reset();
+        }
+        let command = c.command(goal_bearing_rad);
         let perception_us = started.elapsed().as_secs_f64() * 1e6;
         // Keep this frame for the next step (a swap: no allocation).
-        std::mem::swap(&mut self.previous, &mut self.frame.luminance);
+        std::mem::swap(&mut self.previous, &mut c.frame.luminance);
         self.previous_at = Some((motion.pose, motion.t_start_us, motion.window_index));
-        self.last_target_px = command.target_px;
         Ok(Observation {
             command,
             events_in_window: self.previous.data.len(),
@@ -215,7 +216,64 @@ impl MapSource for FlowSource {
             luminance: Some(&self.previous),
             event_frame: None,
             map: Some(self.flow.inverse_depth_per_m()),
-            target_px: self.last_target_px,
+            target_px: self.common.last_target_px,
+        }
+    }
+}
+
+/// `onnx-depth` (cargo feature `onnx`): a user-supplied monocular depth
+/// network on the f/22 frame at the window's start → inverse depth →
+/// obstacle mask → the shared policy. The model and its conventions come
+/// from the `[onnx_depth]` section.
+#[cfg(feature = "onnx")]
+pub struct OnnxDepthSource {
+    common: FrameMethod,
+    network: blurnav_baselines::OnnxDepth,
+}
+
+#[cfg(feature = "onnx")]
+impl OnnxDepthSource {
+    /// Load the configured model for the configured camera at f/22.
+    pub fn new(config: &BlurnavConfig) -> Result<Self, EvalError> {
+        let common = FrameMethod::new(config, Method::OnnxDepth)?;
+        let network = blurnav_baselines::OnnxDepth::new(&config.onnx_depth, &common.lens)?;
+        Ok(Self { common, network })
+    }
+}
+
+#[cfg(feature = "onnx")]
+impl MapSource for OnnxDepthSource {
+    fn method(&self) -> Method {
+        Method::OnnxDepth
+    }
+
+    fn observe(
+        &mut self,
+        scene: &Scene,
+        motion: &WindowMotion,
+        goal_bearing_rad: (f64, f64),
+    ) -> Result<Observation, EvalError> {
+        let c = &mut self.common;
+        let render_us = c.render(scene, &motion.pose)?;
+        let started = Instant::now();
+        self.network.compute(&c.frame.luminance, &mut c.mask)?;
+        let command = c.command(goal_bearing_rad);
+        Ok(Observation {
+            command,
+            events_in_window: c.frame.luminance.data.len(),
+            perception_us: started.elapsed().as_secs_f64() * 1e6,
+            render_us,
+            emulate_us: 0.0,
+        })
+    }
+
+    fn snapshot(&self) -> Snapshot<'_> {
+        let c = &self.common;
+        Snapshot {
+            luminance: Some(&c.frame.luminance),
+            event_frame: None,
+            map: Some(self.network.inverse_depth()),
+            target_px: c.last_target_px,
         }
     }
 }
@@ -314,5 +372,71 @@ mod tests {
             .observe(&scene, &motion(2.3, 5, 1.5), (0.1, 0.0))
             .unwrap();
         assert!((skip.command.target_yaw_rad - 0.1).abs() < 1e-9);
+    }
+    /// The tiny committed test network (inverse depth = 1 / (luminance +
+    /// 0.1), 32×24 input: dark reads as near) flown through the closed
+    /// loop: the plumbing from render to network to policy to flight.
+    #[cfg(feature = "onnx")]
+    #[test]
+    fn onnx_depth_flies_the_closed_loop_with_the_test_model() {
+        use crate::trial::{TrialSpec, run_trial};
+        let mut c = small();
+        c.onnx_depth = blurnav_baselines::OnnxDepthConfig {
+            model_path: concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/../blurnav-baselines/testdata/tiny_inverse_luminance_nchw.onnx"
+            )
+            .into(),
+            input_width_px: 32,
+            input_height_px: 24,
+            srgb_encode: false,
+            mean: [0.0; 3],
+            std: [1.0; 3],
+            top_fraction: 0.2,
+            ..blurnav_baselines::OnnxDepthConfig::default()
+        };
+        c.trial.time_limit_s = 1.0;
+        let scene = Scene::empty_room(&c.scene, 1);
+        // One observation: the map is the network's inverse depth at the
+        // camera resolution, its mask the top 20 %.
+        let mut source = OnnxDepthSource::new(&c).unwrap();
+        let obs = source
+            .observe(&scene, &motion(2.0, 0, 1.5), (0.0, 0.0))
+            .unwrap();
+        assert_eq!(obs.events_in_window, 64 * 48);
+        assert!(obs.command.target_yaw_rad.is_finite());
+        let snap = source.snapshot();
+        let map = snap.map.unwrap();
+        let lum = snap.luminance.unwrap();
+        assert_eq!((map.width, map.height), (64, 48));
+        // Darker pixels read nearer: the mean inverse depth of the darker
+        // half of the pixels exceeds that of the brighter half.
+        let mut order: Vec<usize> = (0..lum.data.len()).collect();
+        order.sort_by(|&i, &j| lum.data[i].total_cmp(&lum.data[j]));
+        let half = order.len() / 2;
+        let mean = |ix: &[usize]| {
+            ix.iter().map(|&i| f64::from(map.data[i])).sum::<f64>() / ix.len() as f64
+        };
+        let (near, far) = (mean(&order[..half]), mean(&order[half..]));
+        assert!(
+            near.is_finite() && far.is_finite() && near > far,
+            "{near} vs {far}"
+        );
+        // A short flight through the empty room runs end to end, the same
+        // way twice.
+        let spec = TrialSpec {
+            scene,
+            start_xy_m: [2.0, 5.0],
+            goal_xy_m: [8.0, 5.0],
+            start_yaw_rad: None,
+            seed: 3,
+        };
+        let a = run_trial(&c, Method::OnnxDepth, &spec, &mut |_| Ok(())).unwrap();
+        let b = run_trial(&c, Method::OnnxDepth, &spec, &mut |_| Ok(())).unwrap();
+        assert!(a.steps >= 19, "{}", a.steps);
+        assert_eq!(a.records.len(), b.records.len());
+        for (x, y) in a.records.iter().zip(&b.records) {
+            assert_eq!((x.position_m, &x.command), (y.position_m, &y.command));
+        }
     }
 }

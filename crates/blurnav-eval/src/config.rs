@@ -2,6 +2,7 @@
 
 use std::path::Path;
 
+use blurnav_baselines::OnnxDepthConfig;
 use blurnav_core::{ConfigError, ThinLens, check_finite, check_positive};
 use blurnav_esim::EsimConfig;
 use blurnav_focus::PerceptionConfig;
@@ -157,6 +158,12 @@ pub struct BlurnavConfig {
     pub flight: FlightConfig,
     /// `[trial]`: start, goal, limits, rates.
     pub trial: TrialConfig,
+    /// `[onnx_depth]`: the `onnx-depth` method's model file and its input
+    /// and output conventions (defaults fit MiDaS v2.1 small). Read only
+    /// by that method, which needs the `onnx` cargo feature; with
+    /// `model_path` empty (the default) the method is reported as
+    /// "not run: no model".
+    pub onnx_depth: OnnxDepthConfig,
 }
 
 impl BlurnavConfig {
@@ -172,6 +179,13 @@ impl BlurnavConfig {
             .map_err(|e| e.within("perception"))?;
         self.flight.validate().map_err(|e| e.within("flight"))?;
         self.trial.validate().map_err(|e| e.within("trial"))?;
+        // An empty model path is the documented "no model" state, not an
+        // error; everything else is checked whenever a model is named.
+        if !self.onnx_depth.model_path.as_os_str().is_empty() {
+            self.onnx_depth
+                .validate()
+                .map_err(|e| e.within("onnx_depth"))?;
+        }
         Ok(())
     }
 

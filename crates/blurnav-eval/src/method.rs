@@ -187,10 +187,31 @@ pub fn map_source(
         )?)),
         Method::GtDepth => Ok(Box::new(crate::baseline::GtDepthSource::new(config)?)),
         Method::Flow => Ok(Box::new(crate::baseline::FlowSource::new(config)?)),
-        Method::OnnxDepth => Err(EvalError::MethodUnavailable {
-            method: method.name().to_owned(),
-            reason: "no model: the onnx-depth map source needs a model file and is not wired into the closed loop yet".to_owned(),
-        }),
+        Method::OnnxDepth => onnx_depth_source(config),
+    }
+}
+
+/// The `onnx-depth` source, or why it cannot run: no model named (the
+/// report's "not run: no model"), or a build without the `onnx` feature.
+fn onnx_depth_source(config: &BlurnavConfig) -> Result<Box<dyn MapSource>, EvalError> {
+    if config.onnx_depth.model_path.as_os_str().is_empty() {
+        return Err(EvalError::MethodUnavailable {
+            method: Method::OnnxDepth.name().to_owned(),
+            reason: "no model: set onnx_depth.model_path (or `blurnav eval --onnx-model FILE`)"
+                .to_owned(),
+        });
+    }
+    #[cfg(feature = "onnx")]
+    {
+        Ok(Box::new(crate::baseline::OnnxDepthSource::new(config)?))
+    }
+    #[cfg(not(feature = "onnx"))]
+    {
+        Err(EvalError::MethodUnavailable {
+            method: Method::OnnxDepth.name().to_owned(),
+            reason: "built without the `onnx` cargo feature (rebuild with `--features onnx`)"
+                .to_owned(),
+        })
     }
 }
 
@@ -350,13 +371,29 @@ mod tests {
 
     #[test]
     fn unavailable_methods_say_so() {
-        let c = BlurnavConfig::default();
-        for m in [Method::OnnxDepth] {
-            match map_source(&c, m, 1) {
-                Err(EvalError::MethodUnavailable { method, .. }) => assert_eq!(method, m.name()),
-                Err(other) => panic!("{m}: {other}"),
-                Ok(_) => panic!("{m} should not be available yet"),
+        let mut c = BlurnavConfig::default();
+        match map_source(&c, Method::OnnxDepth, 1) {
+            Err(EvalError::MethodUnavailable { method, reason }) => {
+                assert_eq!(method, "onnx-depth");
+                assert!(reason.starts_with("no model"), "{reason}");
             }
+            Err(other) => panic!("{other}"),
+            Ok(_) => panic!("onnx-depth without a model should not run"),
+        }
+        // A named model: without the feature the build says so; with it, a
+        // missing file is a model error naming the path.
+        c.onnx_depth.model_path = "/nonexistent/model.onnx".into();
+        match map_source(&c, Method::OnnxDepth, 1) {
+            #[cfg(not(feature = "onnx"))]
+            Err(EvalError::MethodUnavailable { reason, .. }) => {
+                assert!(reason.contains("onnx"), "{reason}")
+            }
+            #[cfg(feature = "onnx")]
+            Err(EvalError::Baseline(e)) => {
+                assert!(e.to_string().contains("/nonexistent/model.onnx"), "{e}")
+            }
+            Err(other) => panic!("{other}"),
+            Ok(_) => panic!("a missing model file must not load"),
         }
         for m in [Method::EventsPinhole, Method::GtDepth, Method::Flow] {
             let s = map_source(&c, m, 1).unwrap();

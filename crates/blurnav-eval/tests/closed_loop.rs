@@ -79,3 +79,36 @@ fn defocus_goes_round_one_trunk_and_straight_flight_hits_it() {
     }
     assert!(!result.success);
 }
+
+/// The issue-7 failure of `gt-depth` (perfect depth): a trunk just off the
+/// line. Without commitment the dodge side flipped as the trunk neared, and
+/// with the clearance angle taken at Z_f (1.5 m) the goal bearing looked
+/// clear while the trunk was only ~1 m ahead, so the robot turned back into
+/// it. With the defaults (dodge commitment, peak hold, clearance at 1 m)
+/// every case gets round; with those three off, some hit.
+#[test]
+fn gt_depth_gets_round_trunks_just_off_the_line() {
+    let config = small_config();
+    let mut memoryless = config.clone();
+    memoryless.perception.occupancy_hold = 0.0;
+    memoryless.perception.commit_margin_rad = 0.0;
+    memoryless.perception.clearance_distance_m = None;
+    let cases = [(5.0, 0.1), (5.0, 0.2), (5.5, 0.1), (5.5, 0.25)];
+    let mut old_hits = 0;
+    for (goal_y, offset_m) in cases {
+        let mut spec = one_trunk_spec(&config);
+        spec.scene.trunks[0] = Trunk::new([5.0, 5.0 + offset_m], 0.24);
+        spec.goal_xy_m = [8.5, goal_y];
+        let r = run_trial(&config, Method::GtDepth, &spec, &mut |_| Ok(())).expect("trial runs");
+        assert!(
+            r.success,
+            "goal y {goal_y}, trunk offset {offset_m}: {:?}",
+            r.outcome
+        );
+        let old = run_trial(&memoryless, Method::GtDepth, &spec, &mut |_| Ok(())).expect("runs");
+        if matches!(old.outcome, Outcome::Collided(_)) {
+            old_hits += 1;
+        }
+    }
+    assert!(old_hits > 0, "the cases must be hard without the fixes");
+}

@@ -222,12 +222,53 @@ pub struct PerceptionConfig {
     /// `occ = s·occ_prev + (1 − s)·occ_now`. A 1 ms window holds only the
     /// pixels whose threshold crossing happened to fall in it, so one
     /// window's columns flicker; smoothing steadies the choice of free
-    /// region. Measured (20-trial benchmark at 320×240): defocus SR 55 → 65 %
-    /// at 0.75 (held-out set seed 7: 45 → 60 %), but with 0.5 or 0.75 the
-    /// one-trunk closed-loop test clips the trunk's side (the memory lags
-    /// the dodge), so it is off by default until that is understood.
-    /// Default 0.0 (no memory).
+    /// region, but it also lags an obstacle's onset: a trunk that appears
+    /// at occupancy 0.5 blocks only in its third window at 0.75 (0.125,
+    /// 0.22, 0.29 against `column_occupancy_min` 0.25), 0.15 s ≈ 0.2 m of
+    /// the ~1.2 m a dodge has, which is why 0.75 clipped the one-trunk
+    /// closed-loop test. `occupancy_hold` keeps the memory without the lag.
+    /// Default 0.0 (no moving average).
     pub occupancy_smoothing: f64,
+    /// Peak hold of column occupancy across windows, in [0, 1): `occ =
+    /// max(occ_now, h·occ_prev)`. Unlike the moving average above, an
+    /// obstacle that appears is blocked at once (no onset lag), while one
+    /// that flickers out of a 1 ms window is remembered for a few windows
+    /// (h = 0.6: a column at occupancy 0.6 stays blocked ~2 windows after it
+    /// last fired). Default 0.6 (measured only together with the dodge
+    /// commitment, the 1 m clearance and `flight.yaw_mode = "goal"`; its
+    /// own share of the gain is not isolated).
+    pub occupancy_hold: f64,
+    /// Dodge commitment: once the policy dodges an obstacle on the goal
+    /// bearing to one side, a free region on the other side of the goal
+    /// bearing costs this much more, rad, until the goal bearing has been
+    /// clear for `commit_release_windows` windows. Stops the side from
+    /// flipping window to window in front of a trunk. 0 disables the
+    /// commitment altogether (and with it the hold-back below).
+    /// Default 0.35.
+    pub commit_margin_rad: f64,
+    /// Consecutive windows with the goal bearing clear after which the
+    /// dodge commitment is released (≥ 1). Until then the target may not
+    /// cross the optical axis back towards the obstacle's side: the
+    /// obstacle just dodged is beside the robot, out of view, and turning
+    /// straight back to the goal would clip it. Default 10 (0.5 s at the
+    /// closed loop's 20 Hz, ≈ 0.75 m at 1.5 m/s: 3 windows still let
+    /// `gt-depth` clip trunks it had just passed).
+    pub commit_release_windows: u32,
+    /// Distance at which the robot's clearance `robot_radius_m +
+    /// clearance_margin_m` is turned into an angle, m: obstacles are
+    /// inflated by `atan(clearance / d)` each side. `None` = Z_f. Nearer than
+    /// Z_f inflates more: the policy must still hold its line when the
+    /// obstacle is ~1 m ahead, and a constant angular margin shrinks in
+    /// metres as the obstacle nears (at Z_f = 1.5 m the goal bearing looked
+    /// clear with a trunk 1 m ahead and 0.18 m of real clearance).
+    /// Default `Some(1.0)` (0.29 rad each side with the default radius and
+    /// margin).
+    pub clearance_distance_m: Option<f64>,
+    /// Forward speed while dodging (the goal bearing is blocked), m/s;
+    /// the lateral command keeps using `forward_speed_mps`, so the robot
+    /// steers more steeply round the obstacle. `None` = `forward_speed_mps`.
+    /// Default `None`.
+    pub dodge_forward_speed_mps: Option<f64>,
     /// Forward speed when no free region is wide enough (the brake), m/s.
     /// Default 0.0 (stop).
     pub blocked_forward_speed_mps: f64,
@@ -266,6 +307,11 @@ impl Default for PerceptionConfig {
             border_is_free: true,
             switch_penalty_rad: 0.1,
             occupancy_smoothing: 0.0,
+            occupancy_hold: 0.6,
+            commit_margin_rad: 0.35,
+            commit_release_windows: 10,
+            clearance_distance_m: Some(1.0),
+            dodge_forward_speed_mps: None,
             blocked_forward_speed_mps: 0.0,
             blocked_lateral_speed_mps: 0.0,
             max_quiet_windows: 1000,
@@ -349,6 +395,25 @@ impl PerceptionConfig {
                 "occupancy_smoothing",
                 format!("must be in [0, 1), got {}", self.occupancy_smoothing),
             ));
+        }
+        if !(self.occupancy_hold.is_finite() && (0.0..1.0).contains(&self.occupancy_hold)) {
+            return Err(ConfigError::new(
+                "occupancy_hold",
+                format!("must be in [0, 1), got {}", self.occupancy_hold),
+            ));
+        }
+        check_non_negative("commit_margin_rad", self.commit_margin_rad)?;
+        if self.commit_release_windows == 0 {
+            return Err(ConfigError::new(
+                "commit_release_windows",
+                "must be at least 1, got 0",
+            ));
+        }
+        if let Some(d) = self.clearance_distance_m {
+            check_positive("clearance_distance_m", d)?;
+        }
+        if let Some(v) = self.dodge_forward_speed_mps {
+            check_non_negative("dodge_forward_speed_mps", v)?;
         }
         check_non_negative("blocked_forward_speed_mps", self.blocked_forward_speed_mps)?;
         check_non_negative("blocked_lateral_speed_mps", self.blocked_lateral_speed_mps)?;

@@ -11,6 +11,17 @@
 //! it; the usable region nearest the goal bearing wins (with hysteresis),
 //! and the robot flies at constant forward speed with a lateral velocity
 //! towards the chosen bearing.
+//!
+//! Against dithering in front of a trunk (1 ms event frames flicker, and
+//! a trunk dead ahead is nearly symmetric) the policy keeps state across
+//! windows: column occupancy has a peak hold (an obstacle blocks at once
+//! and fades over a few windows), a dodge commits to its side of the goal
+//! bearing until the goal bearing has stayed clear for a while, and during
+//! that while the target does not swing back across the optical axis
+//! towards the obstacle just passed (it is beside the robot, out of view).
+//! Obstacles are inflated by the robot's clearance seen at
+//! `clearance_distance_m` (nearer than Z_f), because a fixed angular margin
+//! shrinks in metres as the obstacle nears.
 
 use blurnav_core::{Image, ThinLens};
 use serde::{Deserialize, Serialize};
@@ -93,6 +104,11 @@ pub struct PolicyState {
     occupancy: Vec<f32>,
     /// Smoothed occupancy of the previous windows (empty = none yet).
     occupancy_prev: Vec<f32>,
+    /// Side of the goal bearing the current dodge commits to: +1 left,
+    /// −1 right, 0 none.
+    commit_side: i8,
+    /// Consecutive windows with the goal bearing clear.
+    clear_windows: u32,
     blocked: Vec<bool>,
     edge_yaw_rad: Vec<f64>,
     edge_key: Option<(usize, [u64; 3])>,
@@ -122,6 +138,14 @@ impl PolicyState {
     pub fn reset(&mut self) {
         self.prev_target_yaw_rad = None;
         self.occupancy_prev.clear();
+        self.commit_side = 0;
+        self.clear_windows = 0;
+    }
+
+    /// The side the current dodge is committed to: `1` left of the goal
+    /// bearing, `-1` right, `0` none.
+    pub fn committed_side(&self) -> i8 {
+        self.commit_side
     }
 
     /// The target bearing chosen last time, rad; `None` after a blocked
@@ -195,18 +219,26 @@ fn finite_or_zero(v: f64) -> f64 {
 /// `[j·W/w, (j+1)·W/w)`), the goal bearing relative to the optical axis
 /// (+yaw = left, +pitch = up), the lens and the configuration, the command.
 ///
-/// Steps: column occupancy over `rows_considered_frac` → blocked where ≥
+/// Steps: column occupancy over `rows_considered_frac` (with the memory of
+/// `occupancy_smoothing` and `occupancy_hold`) → blocked where ≥
 /// `column_occupancy_min` → fill interior free gaps narrower than
 /// `fill_gap_m` at Z_f → drop blocked runs narrower than
 /// `min_obstacle_width_m` at Z_f → free regions; a region is usable when a bearing
-/// inside it keeps `atan((robot_radius_m + clearance_margin_m)/Z_f)` from
-/// each obstacle edge (a free image border needs no clearance when
-/// `border_is_free`). Choice: the usable region nearest the goal bearing,
-/// plus `switch_penalty_rad` if it does not hold the previous target.
+/// inside it keeps `atan((robot_radius_m + clearance_margin_m)/d)` from
+/// each obstacle edge, `d = clearance_distance_m` (default Z_f) (a free
+/// image border needs no clearance when `border_is_free`). Choice: the
+/// usable region nearest the goal bearing, plus `switch_penalty_rad` if it
+/// does not hold the previous target, plus `commit_margin_rad` if it lies
+/// on the other side of the goal bearing from the committed dodge. While
+/// committed and the goal bearing is clear (fewer than
+/// `commit_release_windows` windows in a row), the target is the goal
+/// bearing but not across the optical axis towards the dodged side.
 /// Target: the goal bearing itself when clear (in particular when nothing
 /// is blocked); else `goal_weight`·(clear bearing nearest the goal) + (1 −
 /// `goal_weight`)·(centre of the region's visible clear bearings).
-/// Velocity: `[v_f, clamp(k_lat·v_f·tan(yaw)), clamp(k_z·v_f·tan(pitch))]`.
+/// Velocity: `[v_f, clamp(k_lat·v_f·tan(yaw)), clamp(k_z·v_f·tan(pitch))]`,
+/// with the forward component `dodge_forward_speed_mps` (when set) while
+/// the goal bearing is blocked.
 /// No usable region (or an empty mask): `blocked`, the brake command.
 ///
 /// `t_us` and `events_in_window` are left 0: the caller knows them.
@@ -249,9 +281,11 @@ pub fn command_from_obstacle_mask(
         *o /= rows;
     }
     let smoothing = config.occupancy_smoothing as f32;
-    if smoothing > 0.0 && state.occupancy_prev.len() == mw {
+    let hold = config.occupancy_hold as f32;
+    if (smoothing > 0.0 || hold > 0.0) && state.occupancy_prev.len() == mw {
         for (o, p) in state.occupancy.iter_mut().zip(&state.occupancy_prev) {
-            *o = smoothing * p + (1.0 - smoothing) * *o;
+            // Moving average (lags onsets) and peak hold (does not).
+            *o = (smoothing * p + (1.0 - smoothing) * *o).max(hold * p);
         }
     }
     state.occupancy_prev.clear();
@@ -276,21 +310,43 @@ pub fn command_from_obstacle_mask(
         ((b - a) as f64 * col_px) < min_obstacle_px
     });
 
-    let target_yaw = if state.blocked.iter().all(|&b| !b) {
-        Some(goal_yaw)
+    let target = if state.blocked.iter().all(|&b| !b) {
+        Some((goal_yaw, 0))
     } else {
         choose_target(goal_yaw, config, state, zf)
     };
     // A finite target whatever the configuration (NaN weights, zero lens).
-    match target_yaw.map(finite_or_zero) {
-        Some(yaw) => {
+    match target.map(|(yaw, side)| (finite_or_zero(yaw), side)) {
+        Some((yaw, side)) => {
+            // Commitment: a dodge sets the side; the goal bearing clear for
+            // long enough releases it (the obstacle has left the corridor).
+            let dodging = side != 0;
+            let mut yaw = yaw;
+            if dodging && config.commit_margin_rad > 0.0 {
+                state.commit_side = side;
+                state.clear_windows = 0;
+            } else if state.commit_side != 0 {
+                state.clear_windows = state.clear_windows.saturating_add(1);
+                if state.clear_windows >= config.commit_release_windows {
+                    state.commit_side = 0;
+                } else {
+                    // Just past the obstacle: it is now beside the robot,
+                    // out of view, on the goal's side. Do not steer back
+                    // across the heading towards it until released.
+                    yaw = if state.commit_side > 0 {
+                        yaw.max(0.0)
+                    } else {
+                        yaw.min(0.0)
+                    };
+                }
+            }
             state.prev_target_yaw_rad = Some(yaw);
             Command {
                 t_us: 0,
                 target_px: bearing_to_px(lens, yaw, goal_pitch),
                 target_yaw_rad: yaw,
                 target_pitch_rad: goal_pitch,
-                velocity_body_mps: velocity(config, yaw, goal_pitch),
+                velocity_body_mps: velocity(config, yaw, goal_pitch, dodging),
                 blocked: false,
                 events_in_window: 0,
             }
@@ -321,15 +377,18 @@ fn set_runs(cols: &mut [bool], value: bool, flip: impl Fn(usize, usize) -> bool)
     }
 }
 
-/// Build the free regions and pick the target bearing; `None` = blocked.
+/// Build the free regions and pick the target bearing and its side of
+/// the goal bearing (+1 left, −1 right, 0 = the goal bearing itself);
+/// `None` = blocked.
 fn choose_target(
     goal_yaw: f64,
     config: &PerceptionConfig,
     state: &mut PolicyState,
     zf: f64,
-) -> Option<f64> {
+) -> Option<(f64, i8)> {
     let mw = state.blocked.len();
-    let half_rad = ((config.robot_radius_m + config.clearance_margin_m) / zf).atan();
+    let clearance_d = config.clearance_distance_m.unwrap_or(zf);
+    let half_rad = ((config.robot_radius_m + config.clearance_margin_m) / clearance_d).atan();
     let fov_left = state.edge_yaw_rad.first().copied().unwrap_or(0.0);
     let fov_right = state.edge_yaw_rad.last().copied().unwrap_or(0.0);
     let mut a = 0;
@@ -364,12 +423,19 @@ fn choose_target(
         a = b;
     }
     let prev = state.prev_target_yaw_rad;
+    let committed = state.commit_side;
     let cost = |r: &FreeRegion| {
         let switch = match prev {
             Some(p) if r.distance_rad(p) > 0.0 => config.switch_penalty_rad,
             _ => 0.0,
         };
-        r.distance_rad(goal_yaw) + switch
+        let side = region_side(r, goal_yaw);
+        let against = if committed != 0 && side != 0 && side != committed {
+            config.commit_margin_rad
+        } else {
+            0.0
+        };
+        r.distance_rad(goal_yaw) + switch + against
     };
     let best = state
         .regions
@@ -383,8 +449,9 @@ fn choose_target(
             }
         })
         .map(|(_, r)| *r)?;
-    if best.distance_rad(goal_yaw) == 0.0 {
-        return Some(goal_yaw);
+    let side = region_side(&best, goal_yaw);
+    if side == 0 {
+        return Some((goal_yaw, 0));
     }
     let aim = goal_yaw.clamp(best.clear_right_yaw_rad, best.clear_left_yaw_rad);
     let vis_left = best.clear_left_yaw_rad.min(fov_left);
@@ -397,7 +464,19 @@ fn choose_target(
         fov_right
     };
     let w = config.goal_weight;
-    Some(w * aim + (1.0 - w) * centre)
+    Some((w * aim + (1.0 - w) * centre, side))
+}
+
+/// Which side of the goal bearing a region's clear bearings lie on: +1
+/// left, −1 right, 0 when they contain it.
+fn region_side(r: &FreeRegion, goal_yaw: f64) -> i8 {
+    if goal_yaw > r.clear_left_yaw_rad {
+        -1
+    } else if goal_yaw < r.clear_right_yaw_rad {
+        1
+    } else {
+        0
+    }
 }
 
 /// `v` limited to `[-limit, limit]`; 0 when either is not a usable number
@@ -410,11 +489,17 @@ fn limit(v: f64, limit: f64) -> f64 {
     }
 }
 
-fn velocity(config: &PerceptionConfig, yaw: f64, pitch: f64) -> [f64; 3] {
+/// `dodging`: the goal bearing is blocked, so the forward speed is
+/// `dodge_forward_speed_mps` (the lateral command keeps the nominal speed).
+fn velocity(config: &PerceptionConfig, yaw: f64, pitch: f64, dodging: bool) -> [f64; 3] {
     let v = finite_or_zero(config.forward_speed_mps);
+    let forward = match config.dodge_forward_speed_mps {
+        Some(d) if dodging => finite_or_zero(d),
+        _ => v,
+    };
     let steer = |a: f64| a.clamp(-MAX_STEER_RAD, MAX_STEER_RAD).tan();
     [
-        v,
+        forward,
         limit(
             config.lateral_gain * v * steer(yaw),
             config.max_lateral_speed_mps,
@@ -427,8 +512,8 @@ fn velocity(config: &PerceptionConfig, yaw: f64, pitch: f64) -> [f64; 3] {
 }
 
 /// The brake: `blocked_forward_speed_mps` forward and
-/// `blocked_lateral_speed_mps` towards the side whose columns are less
-/// occupied (ties: the goal's side, then left).
+/// `blocked_lateral_speed_mps` towards the committed dodge side, else the
+/// side whose columns are less occupied (ties: the goal's side, then left).
 fn blocked_command(
     lens: &ThinLens,
     config: &PerceptionConfig,
@@ -445,7 +530,14 @@ fn blocked_command(
         }
     };
     let (l, r) = (mean(left), mean(right));
-    let go_left = if l != r { l < r } else { goal_yaw >= 0.0 };
+    // A committed dodge keeps its side: the brake must not undo it.
+    let go_left = if state.commit_side != 0 {
+        state.commit_side > 0
+    } else if l != r {
+        l < r
+    } else {
+        goal_yaw >= 0.0
+    };
     let half_fov = 0.5 * lens.horizontal_fov_rad();
     let side = if go_left { 1.0 } else { -1.0 };
     Command {

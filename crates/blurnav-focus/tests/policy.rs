@@ -313,9 +313,10 @@ fn hysteresis_keeps_the_chosen_side() {
     let drifted = band_mask(80, 60, &[(232.0, 392.0)]);
     let second = command_from_obstacle_mask(&drifted, 0.0, 0.0, &lens, &config, &mut state);
     assert!(second.target_yaw_rad > 0.0, "{second:?}");
-    // Without hysteresis it flips.
+    // Without hysteresis (no switch penalty, no dodge commitment) it flips.
     let no_penalty = PerceptionConfig {
         switch_penalty_rad: 0.0,
+        commit_margin_rad: 0.0,
         ..config.clone()
     };
     let mut state = PolicyState::new();
@@ -337,6 +338,7 @@ fn occupancy_smoothing_outlasts_a_one_window_flicker() {
     let run = |smoothing: f64| {
         let config = PerceptionConfig {
             occupancy_smoothing: smoothing,
+            occupancy_hold: 0.0,
             ..PerceptionConfig::default()
         };
         let mut state = PolicyState::new();
@@ -358,4 +360,141 @@ fn occupancy_smoothing_outlasts_a_one_window_flicker() {
     state.reset();
     let c = command_from_obstacle_mask(&empty, 0.0, 0.0, &lens, &config, &mut state);
     assert_eq!(c.target_yaw_rad, 0.0);
+}
+
+#[test]
+fn occupancy_hold_blocks_at_once_and_outlasts_flicker() {
+    // Peak hold: a trunk that appears is dodged in its first window (a
+    // moving average would lag it), and one empty window later it is still
+    // remembered; after a few empty windows the memory has decayed.
+    let lens = ThinLens::default();
+    let trunk = band_mask(160, 120, &[(280.0, 360.0)]);
+    let empty = band_mask(160, 120, &[]);
+    let config = PerceptionConfig {
+        occupancy_hold: 0.6,
+        commit_margin_rad: 0.0,
+        commit_release_windows: 1,
+        ..PerceptionConfig::default()
+    };
+    let mut state = PolicyState::new();
+    let first = command_from_obstacle_mask(&trunk, 0.0, 0.0, &lens, &config, &mut state);
+    assert!(
+        first.target_yaw_rad.abs() > 0.05,
+        "dodged at once: {first:?}"
+    );
+    // 1.0 → 0.6 → 0.36: still ≥ 0.25 (column_occupancy_min) for two windows.
+    for k in 0..2 {
+        let c = command_from_obstacle_mask(&empty, 0.0, 0.0, &lens, &config, &mut state);
+        assert!(c.target_yaw_rad.abs() > 0.05, "empty window {k}: {c:?}");
+    }
+    // 0.216 < 0.25: forgotten.
+    let c = command_from_obstacle_mask(&empty, 0.0, 0.0, &lens, &config, &mut state);
+    assert_eq!(c.target_yaw_rad, 0.0, "{c:?}");
+    // The moving average alone at 0.8 does not block the first window.
+    let lagging = PerceptionConfig {
+        occupancy_smoothing: 0.8,
+        occupancy_hold: 0.0,
+        ..config.clone()
+    };
+    let mut state = PolicyState::new();
+    command_from_obstacle_mask(&empty, 0.0, 0.0, &lens, &lagging, &mut state);
+    let c = command_from_obstacle_mask(&trunk, 0.0, 0.0, &lens, &lagging, &mut state);
+    assert_eq!(c.target_yaw_rad, 0.0, "lags the onset: {c:?}");
+}
+
+#[test]
+fn a_dodge_keeps_its_side_until_the_goal_bearing_stays_clear() {
+    let lens = ThinLens::default();
+    let config = PerceptionConfig {
+        occupancy_hold: 0.0,
+        commit_margin_rad: 0.35,
+        commit_release_windows: 3,
+        ..PerceptionConfig::default()
+    };
+    let mut state = PolicyState::new();
+    let centred = band_mask(80, 60, &[(240.0, 400.0)]);
+    let first = command_from_obstacle_mask(&centred, 0.0, 0.0, &lens, &config, &mut state);
+    assert!(first.target_yaw_rad > 0.0, "tie goes left: {first:?}");
+    assert_eq!(state.committed_side(), 1);
+    // The trunk drifts 48 px left: the right side is nearer the goal by
+    // more than the switch penalty (0.1 rad) but less than the commitment.
+    let drifted = band_mask(80, 60, &[(192.0, 352.0)]);
+    let c = command_from_obstacle_mask(&drifted, 0.0, 0.0, &lens, &config, &mut state);
+    assert!(c.target_yaw_rad > 0.0, "stays left: {c:?}");
+    let uncommitted = PerceptionConfig {
+        commit_margin_rad: 0.0,
+        ..config.clone()
+    };
+    let mut fresh = PolicyState::new();
+    command_from_obstacle_mask(&centred, 0.0, 0.0, &lens, &uncommitted, &mut fresh);
+    let c = command_from_obstacle_mask(&drifted, 0.0, 0.0, &lens, &uncommitted, &mut fresh);
+    assert!(c.target_yaw_rad < 0.0, "flips without commitment: {c:?}");
+    assert_eq!(fresh.committed_side(), 0, "0 disables the commitment");
+
+    // Past the trunk the goal bearing is clear, but the goal lies right,
+    // on the trunk's side: the target may not cross the axis towards it
+    // until the commitment is released (3 clear windows).
+    let clear = band_mask(80, 60, &[]);
+    for k in 0..2 {
+        let c = command_from_obstacle_mask(&clear, -0.2, 0.0, &lens, &config, &mut state);
+        assert_eq!(c.target_yaw_rad, 0.0, "clear window {k}: {c:?}");
+        assert_eq!(c.velocity_body_mps[1], 0.0);
+        assert_eq!(state.committed_side(), 1);
+    }
+    let c = command_from_obstacle_mask(&clear, -0.2, 0.0, &lens, &config, &mut state);
+    assert_eq!(c.target_yaw_rad, -0.2, "released: {c:?}");
+    assert_eq!(state.committed_side(), 0);
+    // A goal on the dodge side is never held back.
+    let mut state = PolicyState::new();
+    command_from_obstacle_mask(&centred, 0.0, 0.0, &lens, &config, &mut state);
+    let c = command_from_obstacle_mask(&clear, 0.2, 0.0, &lens, &config, &mut state);
+    assert_eq!(c.target_yaw_rad, 0.2, "{c:?}");
+    // Reset forgets the commitment.
+    state.reset();
+    assert_eq!(state.committed_side(), 0);
+}
+
+#[test]
+fn clearance_nearer_than_focus_widens_the_inflation() {
+    // A trunk just right of the goal bearing: at Z_f the clearance angle
+    // leaves the goal bearing clear; computed at 1 m it does not.
+    let lens = ThinLens::default();
+    let edge_u = 320.0 + 1.2 * lens.focal_length_px() * (0.3f64 / 1.5).atan().tan();
+    let mask = band_mask(160, 120, &[(edge_u, edge_u + 80.0)]);
+    let at_focus = PerceptionConfig {
+        clearance_distance_m: None,
+        ..PerceptionConfig::default()
+    };
+    let c = policy(&mask, 0.0, &at_focus);
+    assert_eq!(c.target_yaw_rad, 0.0, "{c:?}");
+    let near = PerceptionConfig {
+        clearance_distance_m: Some(1.0),
+        ..PerceptionConfig::default()
+    };
+    let c = policy(&mask, 0.0, &near);
+    assert!(c.target_yaw_rad > 0.0, "dodges left: {c:?}");
+    let half = (0.3f64 / 1.0).atan();
+    // At least the clear bearing nearest the goal (to a mask column, 4 px).
+    let clear_right = column_to_yaw_rad(&lens, edge_u) + half;
+    assert!(
+        c.target_yaw_rad >= clear_right - 0.01,
+        "{c:?} vs {clear_right}"
+    );
+}
+
+#[test]
+fn dodging_slows_forward_but_keeps_the_lateral_command() {
+    let lens = ThinLens::default();
+    let config = PerceptionConfig {
+        dodge_forward_speed_mps: Some(0.75),
+        ..PerceptionConfig::default()
+    };
+    let trunk = band_mask(160, 120, &[(280.0, 360.0)]);
+    let c = command_from_obstacle_mask(&trunk, 0.0, 0.0, &lens, &config, &mut PolicyState::new());
+    assert_eq!(c.velocity_body_mps[0], 0.75);
+    let lateral = (1.5 * c.target_yaw_rad.tan()).clamp(-1.0, 1.0);
+    assert!((c.velocity_body_mps[1] - lateral).abs() < 1e-12, "{c:?}");
+    let clear = band_mask(160, 120, &[]);
+    let c = command_from_obstacle_mask(&clear, 0.1, 0.0, &lens, &config, &mut PolicyState::new());
+    assert_eq!(c.velocity_body_mps[0], 1.5);
 }

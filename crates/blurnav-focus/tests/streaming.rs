@@ -59,6 +59,8 @@ fn command_stream_is_independent_of_slicing() {
     let memoryless = {
         let config = PerceptionConfig {
             occupancy_smoothing: 0.0,
+            occupancy_hold: 0.0,
+            commit_margin_rad: 0.0,
             ..PerceptionConfig::default()
         };
         let mut p = Perception::new(&ThinLens::default(), &config).unwrap();

@@ -5,7 +5,9 @@
 //! measured in the same run.
 //!
 //! `cargo bench -p blurnav-io --bench decode` prints a summary table first,
-//! then divan's timings. Without `../shared/data` it says so and benches
+//! then divan's timings. The table gives rates by wall-clock time and by the
+//! thread's on-CPU time (Linux schedstat), with the load average: on a
+//! shared, loaded machine the wall-clock figure mostly measures the load. Without `../shared/data` it says so and benches
 //! synthetic data only.
 
 use std::hint::black_box;
@@ -262,7 +264,7 @@ fn ours(case: &Case) -> usize {
     // A shared, uncopied view of the bytes, as the naive decoder has.
     let src = Box::new(std::io::Cursor::new(case.shared.clone()));
     let mut r = EventReader::from_source(src, Some(case.format), Path::new("bench")).expect("open");
-    let mut b = EventBuffer::with_capacity(1 << 16);
+    let mut b = EventBuffer::with_capacity(blurnav_io::DEFAULT_BATCH_EVENTS);
     let mut n = 0;
     while r.next_batch(&mut b).expect("decode") {
         n += b.len();
@@ -271,35 +273,127 @@ fn ours(case: &Case) -> usize {
     n
 }
 
-fn best_mev_s(events: usize, mut f: impl FnMut() -> usize) -> f64 {
-    let mut best = f64::INFINITY;
+/// AEDAT4 split: only the LZ4 blocks of the event packets, decompressed
+/// with lz4_flex into one reused buffer (what our decoder calls), without
+/// parsing events. Returns decompressed bytes; the table reports it in the
+/// events the packets hold, so it compares with the full decode directly.
+fn lz4_blocks_only(bytes: &[u8], out: &mut Vec<u8>) -> usize {
+    let hlen = u32::from_le_bytes([bytes[14], bytes[15], bytes[16], bytes[17]]) as usize;
+    let mut at = 18 + hlen;
+    let mut total = 0;
+    out.resize(4 << 20, 0);
+    while at + 8 <= bytes.len() {
+        let size = i32::from_le_bytes([bytes[at + 4], bytes[at + 5], bytes[at + 6], bytes[at + 7]])
+            as usize;
+        let Some(frame) = bytes.get(at + 8..at + 8 + size) else {
+            break;
+        };
+        at += 8 + size;
+        if frame.get(..4) != Some(&[0x04, 0x22, 0x4d, 0x18][..]) {
+            break; // the data table at the end
+        }
+        // Our writer's frames: no content size, no dictionary, independent blocks.
+        let mut p = 7;
+        loop {
+            let w = u32::from_le_bytes([frame[p], frame[p + 1], frame[p + 2], frame[p + 3]]);
+            p += 4;
+            if w == 0 {
+                break;
+            }
+            let len = (w & 0x7fff_ffff) as usize;
+            let block = &frame[p..p + len];
+            p += len;
+            total += if w & 0x8000_0000 != 0 {
+                len
+            } else {
+                lz4_flex::block::decompress_into(block, out).expect("block")
+            };
+        }
+    }
+    total
+}
+
+/// This thread's time on a CPU, in seconds, from Linux's schedstat (ns
+/// resolution); `None` elsewhere. On a loaded machine wall-clock time
+/// counts the time other processes held the core, this does not.
+fn thread_cpu_s() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
+}
+
+/// Best of 3 runs: (wall-clock Mev/s, on-CPU Mev/s).
+fn best_mev_s(events: usize, mut f: impl FnMut() -> usize) -> (f64, Option<f64>) {
+    let (mut wall, mut cpu) = (f64::INFINITY, f64::INFINITY);
     for _ in 0..3 {
+        let c0 = thread_cpu_s();
         let t = Instant::now();
         let n = black_box(f());
+        let w = t.elapsed().as_secs_f64();
         assert_eq!(n, events);
-        best = best.min(t.elapsed().as_secs_f64());
+        wall = wall.min(w);
+        if let (Some(c0), Some(c1)) = (c0, thread_cpu_s()) {
+            cpu = cpu.min(c1 - c0);
+        }
     }
-    events as f64 / best / 1e6
+    let mev = |s: f64| events as f64 / s / 1e6;
+    (mev(wall), cpu.is_finite().then(|| mev(cpu)))
+}
+
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_else(|_| "unknown".into())
 }
 
 fn main() {
-    println!("decode throughput, single thread, best of 3 (file bytes in memory):");
     println!(
-        "{:<22} {:>12} {:>12} {:>14} {:>8}",
-        "format", "events", "ours Mev/s", "naive Mev/s", "ratio"
+        "decode throughput, single thread, best of 3 (file bytes in memory); \
+         load average {} on {} CPUs",
+        load_average(),
+        std::thread::available_parallelism().map_or(0, |n| n.get())
     );
-    for c in cases() {
-        let ours_rate = best_mev_s(c.events, || ours(&c));
-        let naive_rate = best_mev_s(c.events, || naive(&c));
+    println!("Mev/s by wall-clock time, and by this thread's on-CPU time (schedstat):");
+    println!(
+        "{:<14} {:>10} {:>10} {:>10} {:>11} {:>10} {:>8}",
+        "format", "events", "ours wall", "ours cpu", "naive wall", "naive cpu", "ratio"
+    );
+    let cpu = |r: Option<f64>| r.map_or("n/a".to_string(), |r| format!("{r:.1}"));
+    let all = cases();
+    for c in &all {
+        let (ours_wall, ours_cpu) = best_mev_s(c.events, || ours(c));
+        let (naive_wall, naive_cpu) = best_mev_s(c.events, || naive(c));
+        // The ratio from on-CPU times where available: less disturbed by load.
+        let ratio = match (ours_cpu, naive_cpu) {
+            (Some(a), Some(b)) => a / b,
+            _ => ours_wall / naive_wall,
+        };
         println!(
-            "{:<22} {:>12} {:>12.1} {:>14.1} {:>7.2}x",
+            "{:<14} {:>10} {:>10.1} {:>10} {:>11.1} {:>10} {:>7.2}x",
             c.name,
             c.events,
-            ours_rate,
-            naive_rate,
-            ours_rate / naive_rate
+            ours_wall,
+            cpu(ours_cpu),
+            naive_wall,
+            cpu(naive_cpu),
+            ratio
         );
     }
+    if let Some(c) = all.iter().find(|c| c.format == Format::Aedat4) {
+        let mut buf = Vec::new();
+        let plain = lz4_blocks_only(&c.bytes, &mut buf);
+        let (wall, cpu_rate) = best_mev_s(plain, || lz4_blocks_only(&c.bytes, &mut buf));
+        // Bytes per second → events per second at 16 bytes per event record.
+        let per_event = plain as f64 / c.events as f64;
+        println!(
+            "{:<14} {:>10} {:>10.1} {:>10}   (LZ4 blocks only, {per_event:.1} decompressed bytes per event)",
+            "AEDAT4 LZ4",
+            c.events,
+            wall / per_event,
+            cpu(cpu_rate.map(|r| r / per_event)),
+        );
+    }
+    println!("load average after: {}", load_average());
     divan::main();
 }
 

@@ -21,15 +21,17 @@
 //! Memory: reading goes through `File::from_source` over the caller's
 //! source, which fetches metadata and chunks on demand; each batch reads one
 //! row window per column, so memory is bounded by the batch and one chunk.
-//! Writing is not streaming: `hdf5-pure`'s `FileBuilder` serializes a whole
-//! file at once, so the encoder holds the events until `finish` (about 13
-//! bytes per event). Its streaming appender (`BufferedAppender`) edits an
-//! existing file on disk by path, which a `Sink` is not.
+//! Writing streams: the columns are chunked (32 Ki events, deflate 4),
+//! unlimited-length datasets indexed by an extensible array, and each full
+//! chunk is appended in place, so the encoder holds one chunk of columns
+//! (0.43 MB) whatever the recording's length (`tests/peak_rss.rs` measures
+//! it). `hdf5-pure` writes files by path: [`create_writer`](crate::create_writer)
+//! writes the target file directly; a caller's [`Sink`] (`EventWriter::to_sink`,
+//! `encode_to_vec`) gets a spool file in the temp dir, copied into the sink
+//! at `finish` and then removed.
 
 use blurnav_core::EventBuffer;
-use hdf5_pure::{
-    AttrValue, Dataset, Datatype, DatatypeByteOrder, File, FileBuilder, ReadSeekSource,
-};
+use hdf5_pure::{AttrValue, Dataset, Datatype, DatatypeByteOrder, File, Layout, ReadSeekSource};
 
 use crate::error::{FResult, Fault};
 use crate::reader::{Decoder, Source};
@@ -40,7 +42,12 @@ use crate::{Format, Metadata};
 pub(crate) const ECF_FILTER_ID: u16 = 0x8ECF;
 
 /// Deflate chunk length of the written columns, in events.
-const WRITE_CHUNK_EVENTS: u64 = 1 << 16;
+///
+/// At most 65 535: with 65 536 or more, hdf5-pure 0.47 encodes the chunk
+/// dimensions of an extendable dataset in a width that libhdf5 (h5py 3.16,
+/// HDF5 2.0) refuses ("stored chunk dimension encoding length does not
+/// match"); 32 Ki-event chunks open in h5py (checked by hand).
+const WRITE_CHUNK_EVENTS: u64 = 1 << 15;
 
 /// Reading failed at an object: `hdf5-pure` reports faults by object, not
 /// by a byte offset we could pass on, so the fault names the object.
@@ -268,6 +275,53 @@ fn check_filters(ds: &Dataset, object: &str) -> FResult<()> {
     Ok(())
 }
 
+/// Check that every byte range the dataset's layout points at (its
+/// contiguous run, or each chunk's stored bytes from the chunk index) lies
+/// inside the file, before any data are read: `hdf5-pure` sizes its read
+/// buffers from these figures and only then finds the file too short.
+/// Reading the chunk index costs one pass over index entries (no data).
+fn check_storage(ds: &Dataset, object: &str, file_len: u64) -> FResult<()> {
+    let past_end = |what: String, address: u64, size: u64| {
+        h5_fault(
+            object,
+            format!(
+                "{what} at byte {address} declares {size} bytes, past the end of the \
+                 {file_len}-byte file"
+            ),
+        )
+    };
+    match ds.layout().map_err(|e| h5_fault(object, e))? {
+        Layout::Contiguous {
+            address: Some(address),
+            size,
+        } if address.checked_add(size).is_none_or(|end| end > file_len) => {
+            return Err(past_end("contiguous data".into(), address, size));
+        }
+        Layout::Chunked { .. } => {
+            // B-tree v2 indexes have no enumerator in hdf5-pure 0.47; their
+            // chunks are read through the same (unguarded) path, so refuse
+            // them rather than read unchecked sizes. No event-camera tool
+            // writes them (h5py and libhdf5 default to B-tree v1 or the
+            // fixed/extensible arrays).
+            let chunks = ds.chunks().map_err(|e| h5_fault(object, e))?;
+            for (i, c) in chunks.iter().enumerate() {
+                if c.address
+                    .checked_add(c.storage_size)
+                    .is_none_or(|end| end > file_len)
+                {
+                    return Err(past_end(
+                        format!("chunk {i} (offset {:?})", c.offset),
+                        c.address,
+                        c.storage_size,
+                    ));
+                }
+            }
+        }
+        _ => {}
+    }
+    Ok(())
+}
+
 pub(crate) fn open(source: Box<dyn Source>) -> FResult<(Metadata, Box<dyn Decoder>)> {
     let src = ReadSeekSource::new(source).map_err(|e| h5_fault("/", e))?;
     let file = File::from_source(src).map_err(|e| h5_fault("/", e))?;
@@ -373,11 +427,10 @@ pub(crate) fn open(source: Box<dyn Source>) -> FResult<(Metadata, Box<dyn Decode
     };
     // hdf5-pure bounds reads by the file size but allocates a whole chunk
     // as the layout declares it: hold chunk dimensions to what deflate (at
-    // most 1032:1) could expand this file to, and to 256 MiB. NOT covered:
-    // a corrupt chunk-index entry's stored size, which hdf5-pure 0.47
-    // allocates before checking it against the file (chunk_span.rs:189;
-    // see tests/regressions/hdf5-chunk-declares-1.7GB): that needs a fix
-    // upstream, the chunk index is not visible through its API.
+    // most 1032:1) could expand this file to, and to 256 MiB. A chunk-index
+    // entry's stored size is allocated (hdf5-pure 0.47, chunk_span.rs:189)
+    // before it is checked against the file, so `check_storage` holds every
+    // entry to the file's bytes first (tests/regressions/hdf5-chunk-declares-1.7GB).
     let file_len = file.file_size();
     let chunk_limit = file_len.saturating_mul(1032).min(256 << 20);
     let mut rows = None;
@@ -400,6 +453,7 @@ pub(crate) fn open(source: Box<dyn Source>) -> FResult<(Metadata, Box<dyn Decode
                 ));
             }
         }
+        check_storage(ds, object, file_len)?;
         match rows {
             None => rows = Some(n),
             Some(r) if r != n => {
@@ -528,30 +582,208 @@ impl Decoder for Hdf5Decoder {
     }
 }
 
-/// Buffers the events and writes the file on `finish` (see the module doc).
+/// Where the encoder's HDF5 file lives: hdf5-pure writes files by path, so
+/// a caller's sink gets a spool file in the temp dir, copied into the sink
+/// at `finish` and removed after (also when the encoder is dropped early).
+enum Target {
+    Path,
+    Spool { sink: Box<dyn Sink> },
+}
+
+/// The four column datasets and their chunk-sized staging buffers.
+struct Columns {
+    x: Dataset,
+    y: Dataset,
+    t: Dataset,
+    p: Dataset,
+    bx: Vec<u16>,
+    by: Vec<u16>,
+    bt: Vec<i64>,
+    bp: Vec<u8>,
+}
+
+impl Columns {
+    /// Append the staged rows (a whole chunk, or the tail at `finish`).
+    fn flush(&mut self) -> FResult<()> {
+        if self.bt.is_empty() {
+            return Ok(());
+        }
+        fn fail(object: &'static str) -> impl Fn(hdf5_pure::Error) -> Fault {
+            move |e| h5_fault(object, format!("appending rows failed: {e}"))
+        }
+        self.x.append(&self.bx).map_err(fail("/events/x"))?;
+        self.y.append(&self.by).map_err(fail("/events/y"))?;
+        self.t.append(&self.bt).map_err(fail("/events/t"))?;
+        self.p.append(&self.bp).map_err(fail("/events/p"))?;
+        self.bx.clear();
+        self.by.clear();
+        self.bt.clear();
+        self.bp.clear();
+        Ok(())
+    }
+}
+
+/// Streams `/events/{x,y,t,p}` into chunked (deflate), unlimited-length
+/// datasets: events are staged one chunk ([`WRITE_CHUNK_EVENTS`]) at a time
+/// and appended in place, so memory stays at one chunk of columns (13 bytes
+/// per event, 0.43 MB) plus hdf5-pure's bounded editing state, whatever the
+/// number of events. The datasets are created at the first batch, when
+/// `t_offset` (its first time) is known.
 pub(crate) struct Hdf5Encoder {
-    sink: Box<dyn Sink>,
+    file: Option<File>,
+    path: std::path::PathBuf,
+    target: Target,
     width: Option<u32>,
     height: Option<u32>,
-    events: EventBuffer,
+    cols: Option<Columns>,
+    t_offset_us: i64,
+    rows: u64,
     done: bool,
 }
 
+static SPOOL_COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
 impl Hdf5Encoder {
+    /// Write the HDF5 file at `path` directly.
+    pub(crate) fn create(path: &std::path::Path, meta: &Metadata) -> FResult<Self> {
+        Self::with_target(path.to_path_buf(), Target::Path, meta)
+    }
+
+    /// Write into `sink`, through a spool file in the temp dir.
     pub(crate) fn new(sink: Box<dyn Sink>, meta: &Metadata) -> FResult<Self> {
+        let n = SPOOL_COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let path =
+            std::env::temp_dir().join(format!("blurnav-hdf5-spool-{}-{n}.h5", std::process::id()));
+        Self::with_target(path, Target::Spool { sink }, meta)
+    }
+
+    fn with_target(path: std::path::PathBuf, target: Target, meta: &Metadata) -> FResult<Self> {
+        // No fsync per append: the file is complete only after `finish`.
+        let access = hdf5_pure::FileAccessProperties::new()
+            .with_memory_strategy(hdf5_pure::MemoryStrategy::Bounded)
+            .with_sync_policy(hdf5_pure::SyncPolicy::OnClose);
+        let file = File::create_with_options(&path, hdf5_pure::FileCreateProperties::new(), access)
+            .map_err(|e| h5_fault("/", format!("creating {} failed: {e}", path.display())))?;
         Ok(Hdf5Encoder {
-            sink,
+            file: Some(file),
+            path,
+            target,
             width: meta.width,
             height: meta.height,
-            events: EventBuffer::new(),
+            cols: None,
+            t_offset_us: 0,
+            rows: 0,
             done: false,
         })
+    }
+
+    /// Create the datasets, `t_offset` and the resolution attributes in one
+    /// commit.
+    fn create_layout(&mut self, t_offset_us: i64) -> FResult<()> {
+        let Some(file) = self.file.as_ref() else {
+            return Err(h5_fault("/", "the file is already closed"));
+        };
+        let setup = |e: hdf5_pure::Error| h5_fault("/events", format!("creating the layout: {e}"));
+        let g = file.root().create_group("events").map_err(setup)?;
+        let column = |name: &str, typed: &dyn Fn(&mut hdf5_pure::DatasetBuilder)| {
+            g.create_dataset(name, |b| {
+                typed(b);
+                b.with_shape(&[0])
+                    .with_maxshape(&[hdf5_pure::MaxExtent::Unlimited])
+                    .with_chunks(&[WRITE_CHUNK_EVENTS])
+                    .with_deflate(4);
+            })
+            .map_err(setup)
+        };
+        let x = column("x", &|b| {
+            b.with_u16_data(&[]);
+        })?;
+        let y = column("y", &|b| {
+            b.with_u16_data(&[]);
+        })?;
+        let t = column("t", &|b| {
+            b.with_i64_data(&[]);
+        })?;
+        let p = column("p", &|b| {
+            b.with_u8_data(&[]);
+        })?;
+        file.root()
+            .create_dataset("t_offset", |b| {
+                b.with_i64_data(&[t_offset_us]).with_shape(&[]);
+            })
+            .map_err(setup)?;
+        if let (Some(w), Some(h)) = (self.width, self.height) {
+            file.root()
+                .set_attr("width", AttrValue::I64(i64::from(w)))
+                .map_err(setup)?;
+            file.root()
+                .set_attr("height", AttrValue::I64(i64::from(h)))
+                .map_err(setup)?;
+        }
+        file.commit().map_err(setup)?;
+        let chunk = WRITE_CHUNK_EVENTS as usize;
+        self.cols = Some(Columns {
+            x,
+            y,
+            t,
+            p,
+            bx: Vec::with_capacity(chunk),
+            by: Vec::with_capacity(chunk),
+            bt: Vec::with_capacity(chunk),
+            bp: Vec::with_capacity(chunk),
+        });
+        self.t_offset_us = t_offset_us;
+        Ok(())
+    }
+}
+
+impl Drop for Hdf5Encoder {
+    fn drop(&mut self) {
+        if matches!(self.target, Target::Spool { .. }) {
+            self.cols = None;
+            self.file = None;
+            // Best effort: a spool left behind is only a temp file.
+            let _ = std::fs::remove_file(&self.path);
+        }
     }
 }
 
 impl Encoder for Hdf5Encoder {
     fn write(&mut self, events: &EventBuffer) -> FResult<()> {
-        self.events.extend_from(events);
+        if events.is_empty() {
+            return Ok(());
+        }
+        if self.cols.is_none() {
+            self.create_layout(events.t_us[0])?;
+        }
+        let t_offset_us = self.t_offset_us;
+        let Some(cols) = self.cols.as_mut() else {
+            return Err(h5_fault("/events", "the layout was not created"));
+        };
+        let chunk = WRITE_CHUNK_EVENTS as usize;
+        let mut from = 0;
+        while from < events.len() {
+            let n = (chunk - cols.bt.len()).min(events.len() - from);
+            let to = from + n;
+            for (i, &t) in events.t_us[from..to].iter().enumerate() {
+                let rel = t.checked_sub(t_offset_us).ok_or_else(|| {
+                    Fault::event(
+                        self.rows + (from + i) as u64,
+                        format!("t = {t} µs minus t_offset {t_offset_us} µs overflows i64"),
+                    )
+                })?;
+                cols.bt.push(rel);
+            }
+            cols.bx.extend_from_slice(&events.x[from..to]);
+            cols.by.extend_from_slice(&events.y[from..to]);
+            cols.bp
+                .extend(events.on[from..to].iter().map(|&on| u8::from(on)));
+            if cols.bt.len() == chunk {
+                cols.flush()?;
+            }
+            from = to;
+        }
+        self.rows += events.len() as u64;
         Ok(())
     }
 
@@ -560,45 +792,55 @@ impl Encoder for Hdf5Encoder {
             return Ok(());
         }
         self.done = true;
-        let ev = std::mem::take(&mut self.events);
-        let t_offset_us = ev.t_us.first().copied().unwrap_or(0);
-        let mut t_rel = Vec::with_capacity(ev.len());
-        for (i, &t) in ev.t_us.iter().enumerate() {
-            t_rel.push(t.checked_sub(t_offset_us).ok_or_else(|| {
-                Fault::event(
-                    i as u64,
-                    format!("t = {t} µs minus t_offset {t_offset_us} µs overflows i64"),
-                )
-            })?);
+        if self.cols.is_none() {
+            // No events: the same layout, empty, with t_offset 0.
+            self.create_layout(0)?;
         }
-        let p: Vec<u8> = ev.on.iter().map(|&on| u8::from(on)).collect();
-        let n = ev.len() as u64;
-        let chunk = WRITE_CHUNK_EVENTS.min(n).max(1);
-
-        let mut fb = FileBuilder::new();
-        let mut g = fb.create_group("events");
-        let col = |b: &mut hdf5_pure::DatasetBuilder| {
-            if n > 0 {
-                b.with_chunks(&[chunk]).with_deflate(4);
-            }
-        };
-        col(g.create_dataset("x").with_u16_data(&ev.x));
-        col(g.create_dataset("y").with_u16_data(&ev.y));
-        col(g.create_dataset("t").with_i64_data(&t_rel));
-        col(g.create_dataset("p").with_u8_data(&p));
-        fb.add_group(g.finish());
-        fb.create_dataset("t_offset")
-            .with_i64_data(&[t_offset_us])
-            .with_shape(&[]);
-        if let (Some(w), Some(h)) = (self.width, self.height) {
-            fb.set_attr("width", AttrValue::I64(i64::from(w)));
-            fb.set_attr("height", AttrValue::I64(i64::from(h)));
+        if let Some(cols) = self.cols.as_mut() {
+            cols.flush()?;
         }
-        let bytes = fb
-            .finish()
-            .map_err(|e| h5_fault("/", format!("serializing the file failed: {e}")))?;
-        self.sink.write_all(&bytes)?;
-        self.sink.flush()?;
+        self.cols = None;
+        if let Some(file) = self.file.take() {
+            file.close()
+                .map_err(|e| h5_fault("/", format!("closing the file failed: {e}")))?;
+        }
+        if let Target::Spool { sink } = &mut self.target {
+            let mut spool = std::fs::File::open(&self.path)?;
+            std::io::copy(&mut spool, sink)?;
+            sink.flush()?;
+        }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::writer::SharedCursor;
+
+    #[test]
+    fn spool_file_is_removed_after_finish_and_after_an_early_drop() {
+        let mut ev = EventBuffer::new();
+        ev.push(blurnav_core::Event {
+            t_us: 7,
+            x: 1,
+            y: 2,
+            on: true,
+        });
+        let meta = Metadata::new(Format::Hdf5);
+        let out = SharedCursor::default();
+        let mut enc = Hdf5Encoder::new(Box::new(out.clone()), &meta).expect("encoder");
+        let spool = enc.path.clone();
+        assert!(spool.is_file());
+        enc.write(&ev).expect("write");
+        enc.finish().expect("finish");
+        drop(enc);
+        assert!(!spool.exists(), "{} left behind", spool.display());
+        assert!(File::from_bytes(out.take()).is_ok());
+
+        let enc = Hdf5Encoder::new(Box::new(SharedCursor::default()), &meta).expect("encoder");
+        let spool = enc.path.clone();
+        drop(enc);
+        assert!(!spool.exists(), "{} left behind", spool.display());
     }
 }

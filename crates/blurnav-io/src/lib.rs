@@ -114,6 +114,12 @@ pub fn create_writer(
                     .into(),
         });
     }
+    #[cfg(feature = "hdf5")]
+    if format == Format::Hdf5 {
+        // Written by path (hdf5-pure edits the file in place as it streams).
+        let encoder = hdf5::Hdf5Encoder::create(path, meta).map_err(|f| f.at(path))?;
+        return Ok(EventWriter::from_encoder(Box::new(encoder), format, path));
+    }
     EventWriter::to_sink(writer::file_sink(path)?, format, meta, path)
 }
 

@@ -28,8 +28,10 @@ pub(crate) trait Decoder: Send {
     }
 }
 
-/// Default number of events per batch.
-pub const DEFAULT_BATCH_EVENTS: usize = 1 << 16;
+/// Default number of events per batch: 16 Ki events (208 KiB of columns)
+/// keep the batch, the read buffer and a decoded packet inside a core's L2
+/// cache; 64 Ki decoded EVT 2.0/3.0 5–15 % slower in `benches/decode.rs`.
+pub const DEFAULT_BATCH_EVENTS: usize = 1 << 14;
 
 /// A streaming reader of one recording: the header's [`Metadata`] and the
 /// events in batches, in file order, with memory bounded by the batch size

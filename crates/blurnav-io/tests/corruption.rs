@@ -2,44 +2,20 @@
 //! byte offset (or line), never a panic, a hang or an allocation the input
 //! does not justify.
 //!
-//! A counting allocator records the largest single allocation while each
-//! damaged file is decoded; it needs `unsafe impl GlobalAlloc`, allowed
-//! here only (the workspace denies unsafe code elsewhere).
-#![allow(unsafe_code)]
+//! A counting allocator (`common/peak_alloc.rs`) records the largest single
+//! allocation while each damaged file is decoded.
 
 mod common;
+#[allow(unsafe_code)]
+#[path = "common/peak_alloc.rs"]
+mod peak_alloc;
 
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::Path;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::Ordering;
 
 use blurnav_core::EventBuffer;
 use blurnav_io::{EventReader, Format, IoError, Metadata};
-
-struct PeakAlloc;
-static LARGEST: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: forwards every call to the system allocator unchanged; only
-// records the requested size.
-unsafe impl GlobalAlloc for PeakAlloc {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        LARGEST.fetch_max(l.size(), Ordering::Relaxed);
-        // SAFETY: same layout contract as the caller's.
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        // SAFETY: `p` came from `System.alloc` with layout `l`.
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, new: usize) -> *mut u8 {
-        LARGEST.fetch_max(new, Ordering::Relaxed);
-        // SAFETY: forwarded unchanged.
-        unsafe { System.realloc(p, l, new) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: PeakAlloc = PeakAlloc;
+use peak_alloc::LARGEST;
 
 /// Decode `bytes` fully; on error check the message names the file and a
 /// position. Returns the number of events.
@@ -199,6 +175,19 @@ fn declared_sizes_beyond_the_file_are_errors_not_allocations() {
     let err = decode(&npy, None, "huge.npy").expect_err("short file");
     assert!(err.contains("huge.npy: byte "), "{err}");
     assert!(LARGEST.load(Ordering::Relaxed) < 64 << 20);
+    // The fuzz-found HDF5 file whose chunk index declares a 1.7 GB chunk in
+    // 12 KB: refused from the index before hdf5-pure sizes a buffer by it.
+    #[cfg(feature = "hdf5")]
+    {
+        let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/regressions/hdf5-chunk-declares-1.7GB");
+        let h5 = std::fs::read(&path).expect("regression input");
+        LARGEST.store(0, Ordering::Relaxed);
+        let err = decode(&h5, Some(Format::Hdf5), "chunk.h5").expect_err("oversized chunk");
+        assert!(err.contains("past the end of the 12125-byte file"), "{err}");
+        let peak = LARGEST.load(Ordering::Relaxed);
+        assert!(peak < 64 << 20, "allocation of {peak} bytes");
+    }
     assert!(matches!(
         blurnav_io::EventReader::from_bytes(vec![1, 2, 3], None, Path::new("x.bin")),
         Err(IoError::UnknownFormat { .. })

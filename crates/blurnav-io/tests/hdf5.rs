@@ -3,6 +3,9 @@
 #![cfg(feature = "hdf5")]
 
 mod common;
+#[allow(unsafe_code)]
+#[path = "common/peak_alloc.rs"]
+mod peak_alloc;
 
 use blurnav_core::EventBuffer;
 use blurnav_io::{EventReader, Format, IoError, Metadata};
@@ -224,10 +227,10 @@ fn every_truncation_of_a_written_file_is_an_error_or_valid_events_never_a_panic(
 }
 
 #[test]
-#[ignore = "hdf5-pure 0.47 allocates the declared 1.7 GB before failing; run with --ignored"]
 fn fuzz_found_chunk_index_entry_larger_than_the_file_is_an_error_naming_the_column() {
-    // Still allocates the declared 1.7 GB inside hdf5-pure before failing
-    // (an upstream bug, see src/hdf5.rs); this pins the error, not the memory.
+    // The chunk index of this 12 KB file declares a 1.7 GB chunk; the size
+    // check against the file runs before hdf5-pure allocates by it (the
+    // allocation bound itself is asserted in tests/corruption.rs).
     let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("tests/regressions/hdf5-chunk-declares-1.7GB");
     let bytes = std::fs::read(&path).expect("regression input");
@@ -241,4 +244,79 @@ fn fuzz_found_chunk_index_entry_larger_than_the_file_is_an_error_naming_the_colu
         }
     };
     assert!(msg.contains("HDF5 object /raw_events/x"), "{msg}");
+}
+
+/// Event `k` of the streaming test, computed rather than stored so that the
+/// test itself allocates nothing proportional to the recording.
+fn nth_event(k: u64) -> blurnav_core::Event {
+    blurnav_core::Event {
+        t_us: 5_000_000 + (k as i64) / 3,
+        x: (k * 7 % 640) as u16,
+        y: (k * 13 % 480) as u16,
+        on: k.is_multiple_of(3),
+    }
+}
+
+#[test]
+fn writing_streams_chunk_by_chunk_in_bounded_memory_to_a_path_and_to_a_sink() {
+    use std::sync::atomic::Ordering;
+    // 1.2 M events (15.6 MB of columns; the old all-at-finish writer
+    // allocated 9.6 MB for `t` alone) in batches of 4093 events.
+    const N: u64 = 1_200_000;
+    const BATCH: u64 = 4093;
+    let dir = tempfile::tempdir().unwrap();
+    let meta = Metadata::new(Format::Hdf5).with_resolution(640, 480);
+    for via_sink in [false, true] {
+        let path = dir.path().join(format!("stream-{via_sink}.h5"));
+        peak_alloc::LARGEST.store(0, Ordering::Relaxed);
+        let mut w = if via_sink {
+            // A caller's sink goes through a spool file in the temp dir.
+            let sink = Box::new(std::fs::File::create(&path).unwrap());
+            blurnav_io::EventWriter::to_sink(sink, Format::Hdf5, &meta, &path).unwrap()
+        } else {
+            blurnav_io::create_writer(&path, None, &meta).unwrap()
+        };
+        let mut batch = EventBuffer::with_capacity(BATCH as usize);
+        let mut k = 0;
+        while k < N {
+            batch.clear();
+            for j in k..(k + BATCH).min(N) {
+                batch.push(nth_event(j));
+            }
+            w.write_batch(&batch).unwrap();
+            k += batch.len() as u64;
+        }
+        w.finish().unwrap();
+        let peak = peak_alloc::LARGEST.load(Ordering::Relaxed);
+        assert!(
+            peak < 4 << 20,
+            "via sink {via_sink}: allocation of {peak} bytes"
+        );
+
+        // Chunked, extendable columns, one chunk per 32 Ki events.
+        let f = hdf5_pure::File::open(&path).unwrap();
+        let t = f.dataset("events/t").unwrap();
+        assert_eq!(t.shape().unwrap(), vec![N]);
+        assert_eq!(
+            t.chunk_index().unwrap(),
+            Some(hdf5_pure::ChunkIndex::ExtensibleArray)
+        );
+        assert_eq!(t.chunks().unwrap().len() as u64, N.div_ceil(1 << 15));
+        assert_eq!(
+            f.dataset("t_offset").unwrap().read_i64().unwrap(),
+            vec![nth_event(0).t_us]
+        );
+
+        let mut r = blurnav_io::open(&path, None).unwrap();
+        assert_eq!(r.metadata().event_count, Some(N));
+        assert_eq!(r.metadata().resolution(), Some((640, 480)));
+        let mut k = 0u64;
+        while r.next_batch(&mut batch).unwrap() {
+            for e in batch.iter() {
+                assert_eq!(e, nth_event(k), "event {k}, via sink {via_sink}");
+                k += 1;
+            }
+        }
+        assert_eq!(k, N);
+    }
 }

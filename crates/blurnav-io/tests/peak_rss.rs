@@ -1,6 +1,9 @@
-//! Decoding a generated 1 GB AEDAT4 file keeps peak RSS under 100 MB.
-//! Ignored by default (it writes 1 GB to the temp dir and takes a while):
-//! `cargo test -p blurnav-io --release --test peak_rss -- --ignored --nocapture`.
+//! Decoding a generated 1 GB AEDAT4 file keeps peak RSS under 100 MB, and
+//! so does writing and reading 30 M events as HDF5 (feature `hdf5`).
+//! Ignored by default (they write large files to the temp dir and take a
+//! while): `cargo test -p blurnav-io --release [--features hdf5] --test
+//! peak_rss -- --ignored --nocapture --test-threads 1` (one thread: the
+//! peak is the process's, so each test should have it alone).
 
 use blurnav_core::{Event, EventBuffer};
 use blurnav_io::{Aedat4Compression, Format, Metadata};
@@ -54,6 +57,51 @@ fn decoding_a_1_gb_aedat4_file_stays_under_100_mb() {
     };
     println!(
         "file {size} bytes, {n} events, peak RSS {:.1} MB",
+        peak as f64 / 1e6
+    );
+    assert!(peak < 100_000_000, "peak RSS {peak} bytes");
+}
+
+#[cfg(feature = "hdf5")]
+#[test]
+#[ignore = "writes and reads 30 M events as HDF5"]
+fn writing_and_reading_30_m_hdf5_events_stays_under_100_mb() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("big.h5");
+    let meta = Metadata::new(Format::Hdf5).with_resolution(640, 480);
+    let mut w = blurnav_io::create_writer(&path, None, &meta).expect("create");
+    let mut batch = EventBuffer::with_capacity(1 << 16);
+    let total = 30_000_000u64;
+    let mut written = 0u64;
+    while written < total {
+        batch.clear();
+        for i in 0..(1u64 << 16).min(total - written) {
+            let k = written + i;
+            batch.push(Event {
+                t_us: (k / 4) as i64,
+                x: (k % 640) as u16,
+                y: (k / 640 % 480) as u16,
+                on: k.is_multiple_of(2),
+            });
+        }
+        w.write_batch(&batch).expect("write");
+        written += batch.len() as u64;
+    }
+    w.finish().expect("finish");
+    let size = std::fs::metadata(&path).expect("stat").len();
+    let mut r = blurnav_io::open(&path, None).expect("open");
+    let mut n = 0u64;
+    while r.next_batch(&mut batch).expect("decode") {
+        n += batch.len() as u64;
+    }
+    assert_eq!(n, total);
+    let Some(peak) = peak_rss_bytes() else {
+        eprintln!("no /proc/self/status: peak RSS not measured");
+        return;
+    };
+    println!(
+        "HDF5: file {size} bytes, {n} events ({} MB of columns), peak RSS {:.1} MB",
+        n * 13 / 1_000_000,
         peak as f64 / 1e6
     );
     assert!(peak < 100_000_000, "peak RSS {peak} bytes");

@@ -22,13 +22,6 @@ fn saved_fuzz_inputs_never_panic() {
             .into_iter()
             .filter(|&f| f != Format::Hdf5 || cfg!(feature = "hdf5"))
         {
-            // Known, unfixed: hdf5-pure allocates this input's declared
-            // 1.7 GB chunk before failing (see regressions/README.md); the
-            // ignored test in tests/hdf5.rs replays it.
-            let stem = f.file_name().and_then(|n| n.to_str()).unwrap_or("");
-            if format == Format::Hdf5 && stem == "hdf5-chunk-declares-1.7GB" {
-                continue;
-            }
             let name = Path::new("regression.input");
             let Ok(mut r) = EventReader::from_bytes(bytes.clone(), Some(format), name) else {
                 continue;

@@ -12,13 +12,16 @@ pub enum YawMode {
     /// avoid (a quadrotor is holonomic): the camera keeps the goal in view
     /// and sees obstacles through translation only, whose image motion
     /// grows with nearness, never through rotation, which moves far and
-    /// near alike.
+    /// near alike. The default: on the issue-7 benchmark (20 trials at
+    /// 320×240) turning with the velocity made the event methods fire on
+    /// far trunks while yawing (false dodges), and a dodge's turned heading
+    /// carried the robot on sideways into the low-texture walls.
     Goal,
     /// Turn towards the direction of the horizontal velocity setpoint, so
     /// the camera looks where the drone is going (turning helps dodging:
     /// the forward speed then carries the robot sideways), but never more
     /// than `max_yaw_from_goal_rad` away from the goal's heading, so the
-    /// goal stays in view and keeps pulling. The default.
+    /// goal stays in view and keeps pulling.
     Velocity,
     /// Turn towards the perception's target (the setpoint's
     /// `target_yaw_rad`), within `max_yaw_from_goal_rad` of the goal.
@@ -112,8 +115,8 @@ pub struct FlightConfig {
     pub altitude_gain_per_s: f64,
     /// Limit on the altitude-hold vertical speed, m/s. Default 1.0.
     pub max_vertical_speed_mps: f64,
-    /// Heading handling: `velocity`, `goal`, `target` or `fixed`.
-    /// Default `velocity`.
+    /// Heading handling: `goal`, `velocity`, `target` or `fixed`.
+    /// Default `goal`.
     pub yaw_mode: YawMode,
     /// In `velocity` and `target` modes, the heading stays within this
     /// angle of the goal's heading, radians. Default 0.35 (20°, inside the
@@ -141,7 +144,7 @@ impl Default for FlightConfig {
             altitude_m: 1.0,
             altitude_gain_per_s: 2.0,
             max_vertical_speed_mps: 1.0,
-            yaw_mode: YawMode::Velocity,
+            yaw_mode: YawMode::Goal,
             max_yaw_from_goal_rad: 0.35,
             yaw_gain_per_s: 4.0,
             max_yaw_rate_rad_s: 1.5,

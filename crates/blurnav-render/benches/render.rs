@@ -1,9 +1,13 @@
-//! Rendering throughput at the paper's 640×480, f/1.6, on a 2-thread pool.
+//! Rendering throughput at the paper's 640×480, f/1.6.
 //!
-//! Prints frames/s for fast mode (the closed loop's), the pinhole render as
-//! the baseline it is measured against (fast = pinhole + DoF gather), and
-//! exact-mode seconds per frame at the tests' 64 samples per pixel. Then
-//! divan times each mode.
+//! Prints, from process CPU time (the shared machine's neighbours do not
+//! count) and wall time: fast mode (the closed loop's) on a 2-thread and a
+//! 1-thread pool, the tilted-camera fast mode (the general f64 primary
+//! pass, kept as the baseline the level-camera f32 pass is measured
+//! against in the same run), the pinhole render (fast = pinhole + DoF
+//! gather), and exact-mode seconds per frame at the tests' 64 samples per
+//! pixel; then the ratio to the figures before the rewrite (kept below).
+//! Then divan times each mode.
 //!
 //! `cargo bench -p blurnav-render --bench render`
 
@@ -25,9 +29,14 @@ fn setup(mode: DofMode) -> (Renderer, Scene, CameraPose, Frame) {
     (renderer, scene, pose, Frame::new(640, 480))
 }
 
-fn pool() -> rayon::ThreadPool {
+/// Figures of the renderer before the level-camera rewrite, CPU ms per
+/// frame on this machine (load ≈ 8; same scene, pose and sizes):
+/// pinhole 30.7, fast 61.2, fast tilted 70.7; exact 3.45 CPU-s.
+const BEFORE_CPU_MS: [(&str, f64); 3] = [("pinhole", 30.7), ("fast", 61.2), ("tilted", 70.7)];
+
+fn pool(threads: usize) -> rayon::ThreadPool {
     rayon::ThreadPoolBuilder::new()
-        .num_threads(2)
+        .num_threads(threads)
         .build()
         .expect("thread pool")
 }
@@ -44,14 +53,15 @@ fn process_cpu_s() -> Option<f64> {
     Some((utime + stime) / 100.0) // USER_HZ is 100 on Linux
 }
 
-/// (wall seconds per frame, CPU seconds per frame) on the 2-thread pool.
+/// (wall seconds per frame, CPU seconds per frame) on a pool of `threads`.
 fn seconds_per_frame(
     mode: DofMode,
     pose_of: impl Fn(usize) -> CameraPose + Sync,
     frames: usize,
+    threads: usize,
 ) -> (f64, Option<f64>) {
     let (mut r, scene, _, mut frame) = setup(mode);
-    pool().install(|| {
+    pool(threads).install(|| {
         r.render(&scene, &pose_of(0), &mut frame).expect("render");
         let c0 = process_cpu_s();
         let t0 = Instant::now();
@@ -66,19 +76,25 @@ fn seconds_per_frame(
     })
 }
 
-fn report(name: &str, (wall, cpu): (f64, Option<f64>), baseline: f64) {
-    let cpu_txt = cpu.map_or("n/a".to_string(), |c| {
+fn report(name: &str, (wall, cpu): (f64, Option<f64>), threads: usize, before: Option<f64>) {
+    let cpu_txt = cpu.map_or("CPU time n/a".to_string(), |c| {
+        let ratio = before.map_or(String::new(), |b| {
+            format!(" ({:.2}x faster than before: {b:.1} ms)", b / (1e3 * c))
+        });
         format!(
-            "{:.1} ms CPU/frame -> {:.0} frames/s on 2 idle cores",
+            "{:5.1} ms CPU/frame -> {:4.0} frames/s on {threads} idle core(s){ratio}",
             1e3 * c,
-            2.0 / c
+            threads as f64 / c
         )
     });
-    println!(
-        "  {name:<22} {:7.1} frames/s wall ({:.2}x the pinhole time); {cpu_txt}",
-        1.0 / wall,
-        wall / baseline
-    );
+    println!("  {name:<24} {:6.1} frames/s wall; {cpu_txt}", 1.0 / wall);
+}
+
+fn before(name: &str) -> Option<f64> {
+    BEFORE_CPU_MS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, v)| *v)
 }
 
 fn main() {
@@ -89,27 +105,36 @@ fn main() {
         ..CameraPose::level(DVec3::new(1.5 + 0.01 * k as f64, 5.0, 1.2), 0.0)
     };
     if let Ok(n) = std::env::var("BLURNAV_PROFILE_FAST") {
-        // Profiling aid: only the level fast-mode loop, `n` frames.
+        // Profiling aid: only the level fast-mode loop, `n` frames, 2 threads.
         let n = n.parse().unwrap_or(100);
-        let fast = seconds_per_frame(DofMode::Fast, moving, n);
-        report("fast, level camera", fast, fast.0);
+        let fast = seconds_per_frame(DofMode::Fast, moving, n, 2);
+        report("fast, level camera", fast, 2, before("fast"));
         return;
     }
-    let pin = seconds_per_frame(DofMode::Pinhole, moving, 60);
-    let fast = seconds_per_frame(DofMode::Fast, moving, 60);
-    let fast_tilted = seconds_per_frame(DofMode::Fast, tilted, 30);
-    let exact = seconds_per_frame(DofMode::Exact, moving, 1);
-    println!("render 640x480 f/1.6, default scene, 2 threads (target: fast >= 150 frames/s):");
-    report("pinhole (baseline)", pin, pin.0);
-    report("fast, level camera", fast, pin.0);
-    report("fast, tilted camera", fast_tilted, pin.0);
+    println!("render 640x480 f/1.6, default scene (target: fast >= 150 frames/s on 2 cores):");
+    let fast2 = seconds_per_frame(DofMode::Fast, moving, 120, 2);
+    report("fast, 2 threads", fast2, 2, before("fast"));
+    let fast1 = seconds_per_frame(DofMode::Fast, moving, 60, 1);
+    report("fast, 1 thread", fast1, 1, before("fast"));
+    let tilted2 = seconds_per_frame(DofMode::Fast, tilted, 40, 2);
+    report("fast, tilted, 2 threads", tilted2, 2, before("tilted"));
+    let pin2 = seconds_per_frame(DofMode::Pinhole, moving, 120, 2);
+    report("pinhole, 2 threads", pin2, 2, before("pinhole"));
+    if let (Some(f), Some(t), Some(p)) = (fast2.1, tilted2.1, pin2.1) {
+        println!(
+            "  level f32 pass vs general f64 pass (same run): fast {:.2}x; DoF gather {:.1} ms CPU/frame",
+            t / f,
+            1e3 * (f - p)
+        );
+    }
+    let exact = seconds_per_frame(DofMode::Exact, moving, 1, 2);
     println!(
-        "  exact, 64 spp          {:7.2} s/frame wall ({:.0}x the fast time); {}",
+        "  exact, 64 spp, 2 threads {:6.2} s/frame wall ({:.0}x the fast time); {}",
         exact.0,
-        exact.0 / fast.0,
-        exact
-            .1
-            .map_or("n/a".into(), |c| format!("{c:.2} CPU-s/frame"))
+        exact.0 / fast2.0,
+        exact.1.map_or("n/a".into(), |c| format!(
+            "{c:.2} CPU-s/frame (before: 3.45)"
+        ))
     );
     divan::main();
 }
@@ -117,6 +142,6 @@ fn main() {
 #[divan::bench(args = [DofMode::Pinhole, DofMode::Fast])]
 fn frame(bencher: divan::Bencher, mode: DofMode) {
     let (mut r, scene, pose, mut frame) = setup(mode);
-    let pool = pool();
+    let pool = pool(2);
     bencher.bench_local(|| pool.install(|| r.render(&scene, &pose, &mut frame).expect("render")));
 }

@@ -12,10 +12,14 @@
 //!   trunk is not smeared by the blurred background behind it.
 //!
 //! `p = α·front + (1 − α)·back`, each group normalised by its weight. This
-//! per-tap test is costly, so it runs only in tiles near a depth edge; a
-//! tile whose neighbourhood radii agree within a tolerance uses a
-//! constant-radius disc summed row by row from prefix sums (O(r) instead of
-//! O(r²) per pixel).
+//! per-tap test is costly, so it runs only in 4×4 tiles near a depth edge;
+//! a tile whose neighbourhood radii agree within a tolerance uses each
+//! pixel's disc summed row by row from f32 prefix sums (O(r) instead of
+//! O(r²) per pixel, four to sixteen pixels at a time: see
+//! `disc_smooth_group`), a
+//! sharp tile whose blurred neighbours all lie behind it is copied (the
+//! occlusion-aware gather gives exactly that), and a pixel whose disc is
+//! the pixel itself (CoC below ~0.9 px) is copied too.
 
 use blurnav_core::Image;
 use rayon::prelude::*;
@@ -41,19 +45,49 @@ pub(crate) struct RadiusMap {
 }
 
 impl RadiusMap {
+    /// The map for `max_radius_px`, shared by every renderer of the process
+    /// that uses the same cap (building one takes tens of milliseconds, and
+    /// closed-loop evaluations create renderers per trial).
+    pub fn shared(max_radius_px: f64) -> std::sync::Arc<Self> {
+        use std::sync::{Arc, Mutex, OnceLock};
+        /// `(cap bits, map)` pairs.
+        type Cache = Mutex<Vec<(u64, Arc<RadiusMap>)>>;
+        static CACHE: OnceLock<Cache> = OnceLock::new();
+        let key = max_radius_px.to_bits();
+        let cache = CACHE.get_or_init(|| Mutex::new(Vec::new()));
+        if let Ok(entries) = cache.lock()
+            && let Some((_, map)) = entries.iter().find(|(k, _)| *k == key)
+        {
+            return Arc::clone(map);
+        }
+        let map = Arc::new(Self::new(max_radius_px));
+        // (A few caps at most in practice; never let a sweep grow it unbounded.)
+        if let Ok(mut entries) = cache.lock()
+            && entries.len() < 16
+        {
+            entries.push((key, Arc::clone(&map)));
+        }
+        map
+    }
+
     pub fn new(max_radius_px: f64) -> Self {
         let step = 1.0 / 32.0;
         let n = (max_radius_px / step).ceil() as usize + 2;
         let mut table = Vec::with_capacity(n);
+        // The kernel's variance grows with its radius, so each root lies
+        // above the previous one: bracketing from there, 26 halvings of a
+        // ≤ 1.5 px bracket reach f32 precision (this ran 40 halvings from
+        // ½ and cost ~60 ms per renderer).
+        let mut prev = 0.5f64;
         for i in 0..n {
             let r = i as f64 * step;
             let target = r * r / 4.0;
-            let (mut lo, mut hi) = (0.5f64, r.max(0.5) + 1.0);
+            let (mut lo, mut hi) = (prev, r.max(0.5) + 1.0);
             if kernel_variance(lo) >= target {
-                table.push(0.5);
+                table.push(lo as f32);
                 continue;
             }
-            for _ in 0..40 {
+            for _ in 0..26 {
                 let mid = 0.5 * (lo + hi);
                 if kernel_variance(mid) < target {
                     lo = mid
@@ -61,9 +95,21 @@ impl RadiusMap {
                     hi = mid
                 }
             }
+            prev = lo;
             table.push((0.5 * (lo + hi)) as f32);
         }
         Self { step, table }
+    }
+
+    /// [`Self::map`] in f32.
+    #[inline]
+    pub fn map32(&self, r: f32) -> f32 {
+        let x = max32(r * (1.0 / self.step as f32), 0.0);
+        let i = x as i32 as usize;
+        match (self.table.get(i), self.table.get(i + 1)) {
+            (Some(&a), Some(&b)) => a + (x - i as f32) * (b - a),
+            _ => self.table.last().copied().unwrap_or(0.5),
+        }
     }
 
     /// Gather radius for a thin-lens CoC radius `r` (≥ ½).
@@ -104,133 +150,211 @@ fn chord(r: f64, t: f64) -> f64 {
     0.5 * ((r2 - (t - G) * (t - G)).max(0.0).sqrt() + (r2 - (t + G) * (t + G)).max(0.0).sqrt())
 }
 
-/// Chord half-widths tabulated on a 1/32-px radius grid (linear in
-/// between, so still continuous in r): two square roots per row per pixel
-/// were the smooth path's main cost.
-#[derive(Debug, Default)]
-struct ChordTable {
-    /// Rows per radius entry (largest |dy| + 1).
-    stride: usize,
-    data: Vec<f32>,
-}
-
-impl ChordTable {
-    const STEP: f32 = 1.0 / 32.0;
-
-    fn ensure(&mut self, max_r: f32) {
-        let n = (max_r / Self::STEP).ceil() as usize + 2;
-        if self.stride > 0 && self.data.len() / self.stride >= n {
-            return;
-        }
-        let stride = ((n as f32 * Self::STEP) + 0.5).floor() as usize + 1;
-        self.data.clear();
-        for i in 0..n {
-            let r = (i as f32 * Self::STEP) as f64;
-            for t in 0..stride {
-                self.data.push(chord(r, t as f64) as f32);
-            }
-        }
-        self.stride = stride;
-    }
-
-    /// `(i, frac)` locating radius `r` in the table.
-    #[inline]
-    fn locate(&self, r: f32) -> (usize, f32) {
-        let x = r / Self::STEP;
-        let i = (x as usize).min(self.data.len() / self.stride.max(1) - 2);
-        (i, x - i as f32)
-    }
+/// How each pixel's blur follows from its depth: the thin-lens CoC and
+/// the gather radius derived from it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct BlurModel<'a> {
+    /// `c(∞)/p`: the CoC at infinity, pixels.
+    pub coc_at_infinity_px: f64,
+    pub focus_distance_m: f64,
+    /// Largest thin-lens CoC radius spread, pixels (half `max_coc_px`).
+    pub half_cap_px: f64,
+    pub radius_map: &'a RadiusMap,
+    /// Tiles whose neighbourhood radii agree within this take the smooth disc.
+    pub tolerance_px: f32,
 }
 
 /// Scratch reused from frame to frame.
 #[derive(Debug, Default)]
 pub(crate) struct DofScratch {
-    chords: ChordTable,
-    /// Per row, `w + 1` entries `[Σ row[..i], row[i]]` (0 past the end):
-    /// one load gives what a fractional chord end needs.
-    prefix: Vec<[f64; 2]>,
+    /// Gather radius per pixel (≥ ½).
+    radius: Image<f32>,
+    /// Per row, `stride` entries: `acc[k] = Σ row[..s]` and `val[k] =
+    /// row[s]` for pixel position `s = k − pad` (0 outside the image), so
+    /// a fractional chord end costs one entry of each, and the padding
+    /// lets chords run past the image edges without clipping the index.
+    acc: Vec<f32>,
+    val: Vec<f32>,
     inv_area: Vec<f32>,
     tile_rmax: Vec<f32>,
     tile_rmin: Vec<f32>,
+    /// Nearest and farthest depth per tile.
+    tile_zmin: Vec<f32>,
+    tile_zmax: Vec<f32>,
     tile_gap: Vec<f32>,
-    /// Per tile: window radius of the gather, and whether it is smooth.
-    tile_plan: Vec<(f32, bool)>,
+    /// Per tile: window radius of the gather, and how to gather.
+    tile_plan: Vec<(f32, Plan)>,
+    dist: DistTable,
 }
 
-/// Blur `sharp` (with z-depth `depth` and CoC radii `radius`, already
-/// clamped to ≥ 0.5 px) into `out`.
+/// `√(dx² + dy²)` for the occlusion gather's taps, `|dx|, |dy| ≤ half`
+/// (the same f32 square roots the taps took: bit-identical, one load per
+/// tap instead of a square root).
+#[derive(Debug, Default)]
+struct DistTable {
+    half: usize,
+    data: Vec<f32>,
+}
+
+impl DistTable {
+    fn ensure(&mut self, half: usize) {
+        if self.half == half && !self.data.is_empty() {
+            return;
+        }
+        let n = 2 * half + 1;
+        self.data.clear();
+        for dy in 0..n {
+            let dy2 = ((dy as isize - half as isize).pow(2)) as f32;
+            for dx in 0..n {
+                let dx = dx as f32 - half as f32;
+                self.data.push((dx * dx + dy2).sqrt());
+            }
+        }
+        self.half = half;
+    }
+
+    /// The `LANES` distances of taps `dx0..dx0 + LANES` in row `dy`.
+    #[inline(always)]
+    fn lanes(&self, dx0: isize, dy: isize) -> Option<&[f32; LANES]> {
+        let n = 2 * self.half as isize + 1;
+        let start = (dy + self.half as isize) * n + dx0 + self.half as isize;
+        let start = usize::try_from(start).ok()?;
+        self.data.get(start..start + LANES)?.try_into().ok()
+    }
+}
+
+/// How a tile is gathered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Plan {
+    /// Radii in reach agree: the constant-radius disc of each pixel.
+    Smooth,
+    /// Every pixel is sharp (radius ½) and whatever blurred samples could
+    /// reach it lie behind it (a sharp trunk before a blurred background):
+    /// the occlusion-aware gather gives the pixel itself (behind samples
+    /// count only within the pixel's own radius), so copy it.
+    Copy,
+    /// A depth edge in reach: the occlusion-aware gather.
+    Occlusion,
+}
+
+/// Blur `sharp` (z-depth `depth`) into `out`, writing each pixel's CoC
+/// diameter (pixels, unclipped) into `coc`.
 pub(crate) fn gather(
     sharp: &Image<f32>,
     depth: &Image<f32>,
-    radius: &Image<f32>,
-    tolerance_px: f32,
+    model: &BlurModel<'_>,
     s: &mut DofScratch,
+    coc: &mut Image<f32>,
     out: &mut Image<f32>,
 ) {
     let (w, h) = (sharp.width, sharp.height);
-    out.reset(w, h, 0.0);
+    // Every pixel is written below: only a size change needs a reset.
+    crate::fit(out, w, h);
+    crate::fit(coc, w, h);
+    crate::fit(&mut s.radius, w, h);
     if w == 0 || h == 0 {
         return;
     }
-    let global_max = radius
+    // The largest radius any pixel can get fixes the padding, so it does
+    // not depend on the frame.
+    let cap = model.radius_map.map(model.half_cap_px);
+    let pad = cap.ceil() as usize + 2;
+    let stride = w + 2 * pad + 1;
+    // Taps reach |dy| ≤ cap + 1.5 and |dx| ≤ cap + ½ plus the lane padding.
+    s.dist.ensure(cap.ceil() as usize + 2 + LANES);
+    let (tx, ty) = (w.div_ceil(TILE), h.div_ceil(TILE));
+    s.acc.resize(h * stride, 0.0);
+    s.val.resize(h * stride, 0.0);
+    s.inv_area.resize(w * h, 0.0);
+    s.tile_rmax.resize(tx * ty, 0.5);
+    s.tile_rmin.resize(tx * ty, 0.5);
+    s.tile_zmin.resize(tx * ty, 0.0);
+    s.tile_zmax.resize(tx * ty, 0.0);
+    let k_inf = model.coc_at_infinity_px as f32;
+    let z_f = model.focus_distance_m as f32;
+    let half_cap = model.half_cap_px as f32;
+    // One pass per band of TILE rows: CoC, radius, 1/area, prefix rows and
+    // the band's tile statistics.
+    s.radius
         .data
-        .par_chunks(w)
-        .map(|row| row.iter().copied().fold(0.5f32, f32::max))
-        .reduce(|| 0.5f32, f32::max);
+        .par_chunks_mut(TILE * w)
+        .zip(coc.data.par_chunks_mut(TILE * w))
+        .zip(depth.data.par_chunks(TILE * w))
+        .zip(sharp.data.par_chunks(TILE * w))
+        .zip(s.acc.par_chunks_mut(TILE * stride))
+        .zip(s.val.par_chunks_mut(TILE * stride))
+        .zip(s.inv_area.par_chunks_mut(TILE * w))
+        .zip(
+            s.tile_rmax
+                .par_chunks_mut(tx)
+                .zip(s.tile_rmin.par_chunks_mut(tx)),
+        )
+        .zip(
+            s.tile_zmin
+                .par_chunks_mut(tx)
+                .zip(s.tile_zmax.par_chunks_mut(tx)),
+        )
+        .for_each(
+            |((((((((rs, cs), zs), vs), acc), val), ia), (rmax, rmin)), (zmin, zmax))| {
+                // c(Z)/p = c(∞)/p · |Z − Z_f| / Z (the lens's `coc_px`, folded).
+                for (c, &z) in cs.iter_mut().zip(zs) {
+                    *c = if z.is_finite() {
+                        k_inf * (z - z_f).abs() / z
+                    } else {
+                        k_inf
+                    };
+                }
+                for (r, &c) in rs.iter_mut().zip(cs.iter()) {
+                    *r = model.radius_map.map32(min32(0.5 * c, half_cap));
+                }
+                for (a, &r) in ia.iter_mut().zip(rs.iter()) {
+                    *a = 1.0 / max32(std::f32::consts::PI * r * r, 1.0);
+                }
+                for ((row, acc), val) in vs
+                    .chunks(w)
+                    .zip(acc.chunks_mut(stride))
+                    .zip(val.chunks_mut(stride))
+                {
+                    acc[..=pad].fill(0.0);
+                    val[..pad].fill(0.0);
+                    val[pad..pad + w].copy_from_slice(row);
+                    val[pad + w..].fill(0.0);
+                    let mut sum = 0.0f32;
+                    for (a, &v) in acc[pad + 1..=pad + w].iter_mut().zip(row) {
+                        sum += v;
+                        *a = sum;
+                    }
+                    acc[pad + w + 1..].fill(sum);
+                }
+                rmax.fill(0.5);
+                rmin.fill(f32::MAX);
+                zmin.fill(f32::INFINITY);
+                zmax.fill(0.0);
+                for (row, zrow) in rs.chunks(w).zip(zs.chunks(w)) {
+                    let tiles = rmax
+                        .iter_mut()
+                        .zip(rmin.iter_mut())
+                        .zip(zmin.iter_mut().zip(zmax.iter_mut()))
+                        .zip(row.chunks(TILE).zip(zrow.chunks(TILE)));
+                    for (((hi_t, lo_t), (zlo, zhi)), (chunk, zchunk)) in tiles {
+                        for &r in chunk {
+                            *hi_t = max32(*hi_t, r);
+                            *lo_t = min32(*lo_t, r);
+                        }
+                        for &z in zchunk {
+                            *zlo = min32(*zlo, z);
+                            *zhi = max32(*zhi, z);
+                        }
+                    }
+                }
+            },
+        );
+    let global_max = s.tile_rmax.iter().copied().fold(0.5f32, f32::max);
     if global_max <= 0.5 {
         // Every disc is the pixel itself: the pinhole image.
         out.data.copy_from_slice(&sharp.data);
         return;
     }
-    // Row prefix sums (f64: differences of long sums must stay exact).
-    s.prefix.clear();
-    s.prefix.resize(h * (w + 1), [0.0; 2]);
-    s.prefix
-        .par_chunks_mut(w + 1)
-        .zip(sharp.data.par_chunks(w))
-        .for_each(|(p, row)| {
-            let mut acc = 0.0f64;
-            for (e, &v) in p.iter_mut().zip(row) {
-                *e = [acc, v as f64];
-                acc += v as f64;
-            }
-            if let Some(last) = p.last_mut() {
-                *last = [acc, 0.0];
-            }
-        });
-    s.inv_area.clear();
-    s.inv_area.resize(w * h, 0.0);
-    s.inv_area
-        .par_chunks_mut(w)
-        .zip(radius.data.par_chunks(w))
-        .for_each(|(ia, rs)| {
-            for (a, &r) in ia.iter_mut().zip(rs) {
-                *a = 1.0 / (std::f32::consts::PI * r * r).max(1.0);
-            }
-        });
-    // Tile statistics and plans.
-    let (tx, ty) = (w.div_ceil(TILE), h.div_ceil(TILE));
-    s.tile_rmax.clear();
-    s.tile_rmin.clear();
-    s.tile_rmax.resize(tx * ty, 0.5);
-    s.tile_rmin.resize(tx * ty, f32::MAX);
-    s.tile_rmax
-        .par_chunks_mut(tx)
-        .zip(s.tile_rmin.par_chunks_mut(tx))
-        .zip(radius.data.par_chunks(TILE * w))
-        .for_each(|((rmax, rmin), band)| {
-            for row in band.chunks_exact(w) {
-                for ((hi_t, lo_t), chunk) in
-                    rmax.iter_mut().zip(rmin.iter_mut()).zip(row.chunks(TILE))
-                {
-                    let (lo, hi) = chunk
-                        .iter()
-                        .fold((f32::MAX, 0.5f32), |(lo, hi), &r| (lo.min(r), hi.max(r)));
-                    *hi_t = hi_t.max(hi);
-                    *lo_t = lo_t.min(lo);
-                }
-            }
-        });
     let reach_tiles = ((global_max + 1.0) / TILE as f32).ceil() as isize;
     // Pixel gap between two tiles' rectangles `|di|, |dj|` tiles apart.
     let span = reach_tiles as usize + 1;
@@ -243,8 +367,10 @@ pub(crate) fn gather(
         }
     }
     s.tile_plan.clear();
-    s.tile_plan.resize(tx * ty, (0.5, true));
+    s.tile_plan.resize(tx * ty, (0.5, Plan::Smooth));
+    let tolerance_px = model.tolerance_px;
     let (tile_rmax, tile_rmin, tile_gap) = (&s.tile_rmax, &s.tile_rmin, &s.tile_gap);
+    let (tile_zmin, tile_zmax) = (&s.tile_zmin, &s.tile_zmax);
     s.tile_plan
         .par_chunks_mut(tx)
         .enumerate()
@@ -252,8 +378,11 @@ pub(crate) fn gather(
             let j = j as isize;
             for (i, slot) in plan_row.iter_mut().enumerate() {
                 let i = i as isize;
-                let mut rmax = tile_rmax[(j as usize) * tx + i as usize];
-                let mut rmin = tile_rmin[(j as usize) * tx + i as usize];
+                let own = (j as usize) * tx + i as usize;
+                let mut rmax = tile_rmax[own];
+                let mut rmin = tile_rmin[own];
+                // Nearest depth among the blurred samples that can reach.
+                let mut blurred_zmin = f32::INFINITY;
                 for dj in -reach_tiles..=reach_tiles {
                     let jj = j + dj;
                     if jj < 0 || jj >= ty as isize {
@@ -269,101 +398,315 @@ pub(crate) fn gather(
                         if tile_rmax[k] + 1.0 >= gap {
                             rmax = rmax.max(tile_rmax[k]);
                             rmin = rmin.min(tile_rmin[k]);
+                            if tile_rmax[k] > 0.5 {
+                                blurred_zmin = blurred_zmin.min(tile_zmin[k]);
+                            }
                         }
                     }
                 }
-                *slot = (rmax, rmax - rmin <= tolerance_px);
+                let plan = if rmax - rmin <= tolerance_px {
+                    Plan::Smooth
+                } else if tile_rmax[own] <= 0.5 && blurred_zmin * FRONT_RATIO > tile_zmax[own] {
+                    Plan::Copy
+                } else {
+                    Plan::Occlusion
+                };
+                *slot = (rmax, plan);
             }
         });
-    s.chords.ensure(global_max + 1.0);
-    let (prefix, inv_area, plan, chords) = (&s.prefix, &s.inv_area, &s.tile_plan, &s.chords);
+    let rows = PrefixRows {
+        acc: &s.acc,
+        val: &s.val,
+        stride,
+        pad,
+        width: w as f32,
+        height: h,
+    };
+    let (inv_area, plan, radius, dist) = (&s.inv_area, &s.tile_plan, &s.radius, &s.dist);
     out.data
         .par_chunks_mut(w)
+        .zip(sharp.data.par_chunks(w))
+        .zip(radius.data.par_chunks(w))
         .enumerate()
-        .for_each(|(y, out_row)| {
-            for (x, o) in out_row.iter_mut().enumerate() {
-                let (reach, smooth) = plan[(y / TILE) * tx + x / TILE];
-                *o = if smooth {
-                    disc_prefix(sharp, prefix, chords, radius.data[y * w + x], x, y)
+        .for_each(|(y, ((out_row, sharp_row), radius_row))| {
+            let plan_row = &plan[(y / TILE) * tx..(y / TILE + 1) * tx];
+            // Whole tiles (TILE = G pixels of the row) share a plan.
+            let tile = |o: &mut [f32], v: &[f32], r: &[f32], reach: f32, plan: Plan, x0: usize| {
+                if plan == Plan::Copy {
+                    o.copy_from_slice(v);
+                } else if plan == Plan::Occlusion {
+                    for (l, o) in o.iter_mut().enumerate() {
+                        *o = disc_occlusion(sharp, depth, radius, inv_area, dist, reach, x0 + l, y);
+                    }
+                } else if r.iter().all(|&r| r <= 0.5) {
+                    // The disc of radius ½ is the pixel itself.
+                    o.copy_from_slice(v);
+                } else if let (Ok(o), Ok(r)) =
+                    (<&mut [f32; G]>::try_from(&mut *o), <&[f32; G]>::try_from(r))
+                {
+                    disc_smooth_group(&rows, r, x0, y, o);
+                    keep_sharp(o, r, v);
                 } else {
-                    disc_occlusion(sharp, depth, radius, inv_area, reach, x, y)
-                };
+                    // The image's last, partial tile.
+                    for (l, ((o, &r), &v)) in o.iter_mut().zip(r).zip(v).enumerate() {
+                        *o = if r <= 0.5 {
+                            v
+                        } else {
+                            disc_smooth(&rows, r, x0 + l, y)
+                        };
+                    }
+                }
+            };
+            // RUN smooth tiles side by side take one group of RUN·G lanes:
+            // the per-row chord set-up and loop control are shared (the
+            // lanes' arithmetic, hence the bits, are the same as per tile).
+            let runs = out_row
+                .chunks_mut(RUN * G)
+                .zip(sharp_row.chunks(RUN * G))
+                .zip(radius_row.chunks(RUN * G))
+                .zip(plan_row.chunks(RUN));
+            for (g, (((o, v), r), plans)) in runs.enumerate() {
+                let x0 = g * RUN * G;
+                if let (Ok(o_run), Ok(r_run)) = (
+                    <&mut [f32; RUN * G]>::try_from(&mut *o),
+                    <&[f32; RUN * G]>::try_from(r),
+                ) && plans.iter().all(|&(_, plan)| plan == Plan::Smooth)
+                    && r_run.iter().any(|&r| r > 0.5)
+                {
+                    disc_smooth_group(&rows, r_run, x0, y, o_run);
+                    keep_sharp(o_run, r_run, v);
+                    continue;
+                }
+                for (k, ((o, v), r)) in o
+                    .chunks_mut(G)
+                    .zip(v.chunks(G))
+                    .zip(r.chunks(G))
+                    .enumerate()
+                {
+                    if let Some(&(reach, plan)) = plans.get(k) {
+                        tile(o, v, r, reach, plan, x0 + k * G);
+                    }
+                }
             }
         });
 }
 
-/// Constant-radius disc. Row `dy` gets the chord the disc has on average
-/// over the row's band `[dy − ½, dy + ½]` (two-point Gauss quadrature), so
-/// each row carries the disc's area in it; the chord is integrated exactly
-/// (fractional end pixels) from the prefix sums.
+/// Pixels per group of the vectorised smooth disc (one tile row).
+const G: usize = TILE;
+
+/// Smooth tiles side by side gathered as one group: 1 → 2 saved ~1.8 ms
+/// CPU/frame of 26 (bench, fast mode); 4 is within noise of 2.
+const RUN: usize = 4;
+
+/// A pixel whose disc is the pixel itself keeps its sharp value.
+#[inline(always)]
+fn keep_sharp(o: &mut [f32], r: &[f32], v: &[f32]) {
+    for ((o, &r), &v) in o.iter_mut().zip(r).zip(v) {
+        if r <= 0.5 {
+            *o = v;
+        }
+    }
+}
+
+/// The padded prefix rows of [`DofScratch`].
+struct PrefixRows<'a> {
+    acc: &'a [f32],
+    val: &'a [f32],
+    stride: usize,
+    pad: usize,
+    width: f32,
+    height: usize,
+}
+
+/// Offset of the Gauss points of a row band: `1/(2√3)`.
+const GAUSS: f32 = 0.288_675_13;
+
+/// Chord half-width of the disc of squared radius `r2` averaged over the
+/// row band `[t − ½, t + ½]` by two-point Gauss quadrature (`chord`), so
+/// each row carries the disc's area in it.
+#[inline(always)]
+fn chord32(r2: f32, t: f32) -> f32 {
+    let (a, b) = (t - GAUSS, t + GAUSS);
+    0.5 * (max32(r2 - a * a, 0.0).sqrt() + max32(r2 - b * b, 0.0).sqrt())
+}
+
+/// Where a chord of half-width `hw` around the pixel centre ends, as the
+/// left end's offset `m ≤ 0` (whole pixels from the pixel) and fraction
+/// `fa`: the chord covers `[x + ½ − hw, x + ½ + hw] = [x + m + fa,
+/// x + 1 − m − fa]`, so the right end sits at pixel `x − m` with fraction
+/// `1 − fa` (a whole-pixel end reads the same prefix value either way).
+#[inline(always)]
+fn chord_ends(hw: f32) -> (f32, f32) {
+    let d = 0.5 - hw;
+    let m = floor_small(d);
+    (m, d - m)
+}
+
+/// `floor(x)` for `−256 < x < 2²²`, in f32 arithmetic only: adding and
+/// removing 2²³ rounds to an integer (round to nearest), one compare fixes
+/// the direction. Vectorises, unlike `as i32` (whose saturation rules
+/// cost a scalar sequence per lane).
+#[inline(always)]
+fn floor_small(x: f32) -> f32 {
+    const SHIFT: f32 = 8_388_608.0; // 2²³
+    let v = x + 256.0;
+    let r = (v + SHIFT) - SHIFT;
+    let f = if r > v { r - 1.0 } else { r };
+    f - 256.0
+}
+
+/// Constant-radius disc of one pixel. Row `dy` gets the chord the disc has
+/// on average over the row's band (`chord32`); the chord is integrated
+/// exactly (fractional end pixels) from the prefix sums and normalised by
+/// the part of it inside the image. Rows `y − t` and `y + t` share the
+/// chord, whose ends are located once.
 #[inline]
-fn disc_prefix(
-    sharp: &Image<f32>,
-    prefix: &[[f64; 2]],
-    chords: &ChordTable,
-    r: f32,
-    x: usize,
-    y: usize,
-) -> f32 {
-    let (w, h) = (sharp.width, sharp.height);
+fn disc_smooth(p: &PrefixRows<'_>, r: f32, x: usize, y: usize) -> f32 {
     let rows = (r + 0.5) as usize; // r > 0: truncation is floor
-    // Chord half-widths for |dy| = 0..=rows, interpolated between the two
-    // tabulated radii around r (slices: no per-row index arithmetic).
-    let (i, f) = chords.locate(r);
-    let lo = chords
-        .data
-        .get(i * chords.stride..i * chords.stride + rows + 1);
-    let hi = chords
-        .data
-        .get((i + 1) * chords.stride..(i + 1) * chords.stride + rows + 1);
-    let (Some(lo), Some(hi)) = (lo, hi) else {
-        return sharp.data.get(y * w + x).copied().unwrap_or(0.0);
-    };
-    let (mut sum, mut weight) = (0.0f64, 0.0f64);
-    let cx = x as f64 + 0.5;
-    let row = |yy: usize| prefix.get(yy * (w + 1)..(yy + 1) * (w + 1));
-    // Prefix value at a fractional position s = k + frac ∈ [0, w].
-    let at = |p: &[[f64; 2]], k: usize, frac: f64| p.get(k).map_or(0.0, |&[acc, v]| acc + frac * v);
-    // Rows y − t and y + t share the chord: its ends are located once.
-    for (t, (&a0, &b0)) in lo.iter().zip(hi).enumerate() {
-        let hw = (a0 + f * (b0 - a0)) as f64;
-        let a = (cx - hw).max(0.0);
-        let b = (cx + hw).min(w as f64);
-        if b <= a {
-            continue;
-        }
-        let (ka, kb) = (a as usize, b as usize); // ≥ 0: truncation is floor
-        let (fa, fb) = (a - ka as f64, b - kb as f64);
-        let mut add = |p: &[[f64; 2]]| {
-            sum += at(p, kb, fb) - at(p, ka, fa);
-            weight += b - a;
+    let r2 = r * r;
+    let cx = x as f32 + 0.5;
+    let (mut sum, mut weight) = (0.0f32, 0.0f32);
+    for t in 0..=rows {
+        let hw = chord32(r2, t as f32);
+        let inside = min32(cx + hw, p.width) - max32(cx - hw, 0.0);
+        let (m, fa) = chord_ends(hw);
+        let m = m as isize; // |m| ≤ cap + 1: exact
+        let (ka, kb) = (
+            (x + p.pad).wrapping_add_signed(m),
+            (x + p.pad).wrapping_add_signed(-m),
+        );
+        let mut row = |yy: usize| {
+            let base = yy * p.stride;
+            let a = p.acc[base + ka] + fa * p.val[base + ka];
+            let b = p.acc[base + kb] + (1.0 - fa) * p.val[base + kb];
+            sum += b - a;
+            weight += inside;
         };
-        if t <= y
-            && let Some(p) = row(y - t)
-        {
-            add(p);
+        if t <= y {
+            row(y - t);
         }
-        if t > 0
-            && y + t < h
-            && let Some(p) = row(y + t)
-        {
-            add(p);
+        if t > 0 && y + t < p.height {
+            row(y + t);
         }
     }
-    if weight > 0.0 {
-        (sum / weight) as f32
-    } else {
-        sharp.data.get(y * w + x).copied().unwrap_or(0.0)
+    if weight > 0.0 { sum / weight } else { 0.0 }
+}
+
+/// [`disc_smooth`] for the `N` pixels `x0..x0 + N` of row `y` at once, lane
+/// by lane the same arithmetic (so the same bits). Where the lanes' chord
+/// ends share their whole-pixel offset (the usual case: the radius varies
+/// slowly) the prefix entries of all lanes are contiguous and the lanes
+/// vectorise; otherwise that row falls back to lane-by-lane loads.
+#[inline]
+fn disc_smooth_group<const N: usize>(
+    p: &PrefixRows<'_>,
+    r: &[f32; N],
+    x0: usize,
+    y: usize,
+    out: &mut [f32; N],
+) {
+    let rows = r.iter().fold(0usize, |m, &r| m.max((r + 0.5) as usize));
+    let r2: [f32; N] = std::array::from_fn(|l| r[l] * r[l]);
+    let cx: [f32; N] = std::array::from_fn(|l| (x0 + l) as f32 + 0.5);
+    let mut sum = [0.0f32; N];
+    let mut weight = [0.0f32; N];
+    for t in 0..=rows {
+        let tf = t as f32;
+        let hw: [f32; N] = std::array::from_fn(|l| chord32(r2[l], tf));
+        let inside: [f32; N] =
+            std::array::from_fn(|l| min32(cx[l] + hw[l], p.width) - max32(cx[l] - hw[l], 0.0));
+        let mut m = [0.0f32; N];
+        let mut fa = [0.0f32; N];
+        for l in 0..N {
+            (m[l], fa[l]) = chord_ends(hw[l]);
+        }
+        let shared = m.iter().all(|&v| v == m[0]);
+        // Whole pixels, |m| ≤ cap + 1: the conversions are exact.
+        let m0 = m[0] as isize;
+        let rows_here = [
+            (t <= y).then(|| y.wrapping_sub(t)),
+            (t > 0 && y + t < p.height).then_some(y + t),
+        ];
+        for yy in rows_here.into_iter().flatten() {
+            let base = yy * p.stride + x0 + p.pad;
+            if shared {
+                let ka = base.wrapping_add_signed(m0);
+                let kb = base.wrapping_add_signed(-m0);
+                if let (Some(aa), Some(va), Some(ab), Some(vb)) = (
+                    lanes(p.acc, ka),
+                    lanes(p.val, ka),
+                    lanes(p.acc, kb),
+                    lanes(p.val, kb),
+                ) {
+                    add_chords(&mut sum, aa, va, ab, vb, &fa);
+                }
+            } else {
+                let mi: [isize; N] = std::array::from_fn(|l| m[l] as isize);
+                let aa = std::array::from_fn(|l| p.acc[(base + l).wrapping_add_signed(mi[l])]);
+                let va = std::array::from_fn(|l| p.val[(base + l).wrapping_add_signed(mi[l])]);
+                let ab = std::array::from_fn(|l| p.acc[(base + l).wrapping_add_signed(-mi[l])]);
+                let vb = std::array::from_fn(|l| p.val[(base + l).wrapping_add_signed(-mi[l])]);
+                add_chords(&mut sum, &aa, &va, &ab, &vb, &fa);
+            }
+            for l in 0..N {
+                weight[l] += inside[l];
+            }
+        }
     }
+    for l in 0..N {
+        out[l] = if weight[l] > 0.0 {
+            sum[l] / weight[l]
+        } else {
+            0.0
+        };
+    }
+}
+
+/// `N` consecutive prefix entries from `k`.
+#[inline(always)]
+fn lanes<const N: usize>(v: &[f32], k: usize) -> Option<&[f32; N]> {
+    v.get(k..k + N).and_then(|s| s.try_into().ok())
+}
+
+/// Add one row's chord sums `F(b) − F(a)` of every lane: `F(a) = acc_a +
+/// fa·val_a`, `F(b) = acc_b + (1 − fa)·val_b`.
+#[inline(always)]
+fn add_chords<const N: usize>(
+    sum: &mut [f32; N],
+    aa: &[f32; N],
+    va: &[f32; N],
+    ab: &[f32; N],
+    vb: &[f32; N],
+    fa: &[f32; N],
+) {
+    for l in 0..N {
+        let a = aa[l] + fa[l] * va[l];
+        let b = ab[l] + (1.0 - fa[l]) * vb[l];
+        sum[l] += b - a;
+    }
+}
+
+/// `max` as a plain select (`f32::max`'s NaN rules cost instructions; no
+/// NaN reaches these).
+#[inline(always)]
+fn max32(a: f32, b: f32) -> f32 {
+    if a > b { a } else { b }
+}
+
+#[inline(always)]
+fn min32(a: f32, b: f32) -> f32 {
+    if a < b { a } else { b }
 }
 
 /// Occlusion-aware scatter-as-gather over the window of radius `reach`.
 #[inline]
+#[allow(clippy::too_many_arguments)]
 fn disc_occlusion(
     sharp: &Image<f32>,
     depth: &Image<f32>,
     radius: &Image<f32>,
     inv_area: &[f32],
+    dist: &DistTable,
     reach: f32,
     x: usize,
     y: usize,
@@ -420,10 +763,11 @@ fn disc_occlusion(
             .zip(rs.chunks_exact(LANES).zip(ia.chunks_exact(LANES)));
         let mut k = 0usize;
         for ((c8, z8), (r8, a8)) in chunks.by_ref() {
-            let base_dx = dx0 + k as f32;
+            let Some(d8) = dist.lanes(x0 as isize - x as isize + k as isize, dy) else {
+                break; // (cannot happen: the table covers every tap)
+            };
             for l in 0..LANES {
-                let dx = base_dx + offs[l];
-                let d = (dx * dx + dy2).sqrt();
+                let d = d8[l];
                 let (c, z, r, a) = (c8[l], z8[l], r8[l], a8[l]);
                 let front = if z < zlim { 1.0f32 } else { 0.0 };
                 let behind = if z > zfar { 1.0f32 } else { 0.0 };

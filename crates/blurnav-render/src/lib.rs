@@ -9,10 +9,11 @@
 //! Three modes ([`DofMode`]): `pinhole` (no defocus), `exact` (distributed
 //! rays over the aperture disc, the reference) and `fast` (a sharp render,
 //! then an occlusion-aware circle-of-confusion gather; see the `dof`
-//! module). For a level camera the fast path casts one 2-D ray per image
-//! column against the vertical trunks and walls (every pixel of a column
-//! shares it) and only solves floor and ceiling per pixel; tilted poses use
-//! the general 3-D path. Sample patterns are fixed (the same every frame)
+//! module). For a level camera the primary pass casts one 2-D ray per
+//! image column against the vertical trunks and walls (every pixel of a
+//! column shares it) and solves floor and ceiling per pixel in f32 rows the
+//! compiler vectorises (the `level` module); tilted poses use the general
+//! f64 per-ray path, which the level pass matches to f32 rounding. Sample patterns are fixed (the same every frame)
 //! and textures are prefiltered for the pixel footprint, so a static camera
 //! gives bit-identical frames and a slowly moving one changes smoothly:
 //! shimmer would become false events downstream.
@@ -48,6 +49,7 @@
 mod config;
 mod dof;
 mod error;
+mod level;
 mod texture;
 mod trace;
 
@@ -58,8 +60,13 @@ use blurnav_core::{CameraPose, DVec3, Image, ThinLens};
 use blurnav_scene::Scene;
 use rayon::prelude::*;
 
+use crate::level::{LevelColumns, LevelView, Planes, RowScratch};
 use crate::texture::{TextureCache, hash3, unit};
-use crate::trace::{ColumnFrame, SceneGeom, Surface, shade};
+use crate::trace::{SceneGeom, shade};
+
+/// Image rows per parallel task of the level primary pass (each band owns
+/// its scratch rows, so the pass allocates nothing).
+const BAND_ROWS: usize = 16;
 
 /// One rendered frame.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -90,11 +97,19 @@ pub struct Renderer {
     textures: TextureCache,
     geom: SceneGeom,
     sharp: Image<f32>,
-    radius: Image<f32>,
     coc: Image<f32>,
-    columns: Vec<(f64, Surface, Option<ColumnFrame>)>,
+    columns: LevelColumns,
+    bands: Vec<BandScratch>,
     dof: dof::DofScratch,
-    radius_map: dof::RadiusMap,
+    radius_map: std::sync::Arc<dof::RadiusMap>,
+}
+
+/// Scratch of one row band of the level primary pass.
+#[derive(Debug, Default, Clone)]
+struct BandScratch {
+    row: RowScratch,
+    t: Vec<f32>,
+    lum: Vec<f32>,
 }
 
 /// Camera basis and intrinsics for one frame.
@@ -130,11 +145,11 @@ impl Renderer {
             textures: TextureCache::default(),
             geom: SceneGeom::default(),
             sharp: Image::default(),
-            radius: Image::default(),
             coc: Image::default(),
-            columns: Vec::new(),
+            columns: LevelColumns::default(),
+            bands: Vec::new(),
             dof: dof::DofScratch::default(),
-            radius_map: dof::RadiusMap::new(0.5 * config.max_coc_px),
+            radius_map: dof::RadiusMap::shared(0.5 * config.max_coc_px),
         })
     }
 
@@ -228,30 +243,19 @@ impl Renderer {
                 let mut sharp = std::mem::take(&mut self.sharp);
                 self.primary(&view, level, &mut sharp, &mut out.depth_m);
                 self.sharp = sharp;
-                let half_cap = 0.5 * self.config.max_coc_px;
-                let lens = &self.lens;
-                let radius_map = &self.radius_map;
-                self.radius.reset(w, h, 0.0);
-                self.coc.reset(w, h, 0.0);
-                let coc = CocPx::new(lens);
-                self.radius
-                    .data
-                    .par_chunks_mut(w)
-                    .zip(self.coc.data.par_chunks_mut(w))
-                    .zip(out.depth_m.data.par_chunks(w))
-                    .for_each(|((rs, cs), zs)| {
-                        for ((r, c), &z) in rs.iter_mut().zip(cs).zip(zs) {
-                            let px = coc.at(z as f64);
-                            *c = px as f32;
-                            *r = radius_map.map((0.5 * px).min(half_cap));
-                        }
-                    });
+                let model = dof::BlurModel {
+                    coc_at_infinity_px: self.lens.coc_px(f64::INFINITY),
+                    focus_distance_m: self.lens.focus_distance_m,
+                    half_cap_px: 0.5 * self.config.max_coc_px,
+                    radius_map: &self.radius_map,
+                    tolerance_px: self.config.smooth_tile_tolerance_px as f32,
+                };
                 dof::gather(
                     &self.sharp,
                     &out.depth_m,
-                    &self.radius,
-                    self.config.smooth_tile_tolerance_px as f32,
+                    &model,
                     &mut self.dof,
+                    &mut self.coc,
                     &mut out.luminance,
                 );
             }
@@ -266,7 +270,7 @@ impl Renderer {
         if self.config.dof != DofMode::Fast {
             // (Fast mode filled it alongside the gather radii.)
             let coc = CocPx::new(&self.lens);
-            self.coc.reset(w, h, 0.0);
+            fit(&mut self.coc, w, h);
             self.coc
                 .data
                 .par_chunks_mut(w)
@@ -284,8 +288,110 @@ impl Renderer {
     /// the pixel-centre ray.
     fn primary(&mut self, view: &View, level: bool, lum: &mut Image<f32>, depth: &mut Image<f32>) {
         let (w, h) = (self.lens.width_px as usize, self.lens.height_px as usize);
-        lum.reset(w, h, 0.0);
-        depth.reset(w, h, 0.0);
+        fit(lum, w, h);
+        fit(depth, w, h);
+        if level {
+            self.primary_level(view, lum, depth);
+        } else {
+            self.primary_general(view, lum, depth);
+        }
+    }
+
+    /// The level-camera primary pass (see the `level` module): one 2-D cast
+    /// per sample column, then f32 rows.
+    fn primary_level(&mut self, view: &View, lum: &mut Image<f32>, depth: &mut Image<f32>) {
+        let (w, h) = (lum.width, lum.height);
+        let n = self.config.antialias_grid as usize;
+        let inv_n = 1.0 / n as f64;
+        let bias = self.config.texture_lod_bias;
+        let textures = &self.textures.textures[..];
+        let ddu = view.right * (inv_n / view.fp);
+        let ddv = view.down * (inv_n / view.fp);
+        // Sample columns x·n + i at u = x + (i + ½)/n, then (n even) the
+        // pixel centres for depth.
+        let centre_extra = n.is_multiple_of(2);
+        let sample_u = (0..w * n).map(|k| (k / n) as f64 + ((k % n) as f64 + 0.5) * inv_n);
+        let centre_u = (0..if centre_extra { w } else { 0 }).map(|x| x as f64 + 0.5);
+        let dirs = sample_u.chain(centre_u).map(|u| view.dir(u, view.cy));
+        self.columns
+            .build(&self.geom, textures, view.o, dirs, (ddu, ddv, bias));
+        let lv = LevelView {
+            ox: view.o.x as f32,
+            oy: view.o.y as f32,
+            oz: view.o.z as f32,
+            du_x: ddu.x as f32,
+            du_y: ddu.y as f32,
+            step: (inv_n / view.fp) as f32,
+            bias: bias as f32,
+        };
+        let planes = Planes::new(&self.geom, textures, view.o);
+        let bands = h.div_ceil(BAND_ROWS);
+        if self.bands.len() < bands {
+            self.bands.resize(bands, BandScratch::default());
+        }
+        let columns = &self.columns;
+        let norm = 1.0 / (n * n) as f32;
+        let slope = |v: f64| ((v - view.cy) / view.fp) as f32;
+        lum.data
+            .par_chunks_mut(BAND_ROWS * w)
+            .zip(depth.data.par_chunks_mut(BAND_ROWS * w))
+            .zip(self.bands.par_iter_mut())
+            .enumerate()
+            .for_each(|(band, ((lrows, drows), scratch))| {
+                scratch.t.resize(w * n, 0.0);
+                scratch.lum.resize(w * n, 0.0);
+                for (r, (lrow, drow)) in lrows.chunks_mut(w).zip(drows.chunks_mut(w)).enumerate() {
+                    let y = band * BAND_ROWS + r;
+                    lrow.fill(0.0);
+                    for j in 0..n {
+                        let b = slope(y as f64 + (j as f64 + 0.5) * inv_n);
+                        columns.row(
+                            0..w * n,
+                            b,
+                            &lv,
+                            &planes,
+                            textures,
+                            &mut scratch.row,
+                            &mut scratch.t,
+                            Some(&mut scratch.lum),
+                        );
+                        for (l, s) in lrow.iter_mut().zip(scratch.lum.chunks_exact(n)) {
+                            for &v in s {
+                                *l += v;
+                            }
+                        }
+                        if !centre_extra && 2 * j + 1 == n {
+                            for (d, t) in drow.iter_mut().zip(scratch.t.chunks_exact(n)) {
+                                *d = t[n / 2];
+                            }
+                        }
+                    }
+                    if n > 1 {
+                        for l in lrow.iter_mut() {
+                            *l *= norm;
+                        }
+                    }
+                    if centre_extra {
+                        let b = slope(y as f64 + 0.5);
+                        let cols = w * n..(w * n + w).min(columns.len());
+                        columns.row(
+                            cols,
+                            b,
+                            &lv,
+                            &planes,
+                            textures,
+                            &mut scratch.row,
+                            drow,
+                            None,
+                        );
+                    }
+                }
+            });
+    }
+
+    /// The general (tilted camera) primary pass, f64 per ray.
+    fn primary_general(&mut self, view: &View, lum: &mut Image<f32>, depth: &mut Image<f32>) {
+        let w = lum.width;
         let n = self.config.antialias_grid as usize;
         let inv_n = 1.0 / n as f64;
         let bias = self.config.texture_lod_bias;
@@ -301,26 +407,6 @@ impl Renderer {
         }
         let offs = &offs_buf[..n];
         let centre_extra = n.is_multiple_of(2);
-        if level {
-            // One 2-D cast per (sub-)column: trunks and walls are vertical.
-            let cols = n + usize::from(centre_extra);
-            self.columns.clear();
-            self.columns.resize(w * cols, (0.0, Surface::Floor, None));
-            self.columns
-                .par_chunks_mut(cols)
-                .enumerate()
-                .for_each(|(x, c)| {
-                    for (k, slot) in c.iter_mut().enumerate() {
-                        let off = offs.get(k).copied().unwrap_or(0.5);
-                        let d = view.dir(x as f64 + off, view.cy);
-                        let hit = geom.cast_vertical(view.o, d);
-                        let column = ColumnFrame::new(geom, textures, view.o, d, hit, footprint);
-                        *slot = (hit.0, hit.1, column);
-                    }
-                });
-        }
-        let columns = &self.columns;
-        let cols = n + usize::from(centre_extra);
         lum.data
             .par_chunks_mut(w)
             .zip(depth.data.par_chunks_mut(w))
@@ -332,20 +418,9 @@ impl Renderer {
                     for (j, &oy) in offs.iter().enumerate() {
                         for (i, &ox) in offs.iter().enumerate() {
                             let d = view.dir(x as f64 + ox, y as f64 + oy);
-                            let (tv, sv, column) = if level {
-                                columns[x * cols + i]
-                            } else {
-                                let (tv, sv) = geom.cast_vertical(view.o, d);
-                                (tv, sv, None)
-                            };
+                            let (tv, sv) = geom.cast_vertical(view.o, d);
                             let (t, s) = geom.resolve(view.o, d, tv, sv);
-                            acc += match column {
-                                // The column's own trunk or wall (not floor or ceiling).
-                                Some(cf) if matches!(s, Surface::Trunk(_) | Surface::Wall(_)) => {
-                                    cf.shade(textures, view.o, d, t)
-                                }
-                                _ => shade(geom, textures, view.o, d, t, s, footprint),
-                            };
+                            acc += shade(geom, textures, view.o, d, t, s, footprint);
                             if !centre_extra && 2 * i + 1 == n && 2 * j + 1 == n {
                                 centre_t = Some(t);
                             }
@@ -354,12 +429,7 @@ impl Renderer {
                     lrow[x] = acc / (n * n) as f32;
                     let t = centre_t.unwrap_or_else(|| {
                         let d = view.dir(x as f64 + 0.5, y as f64 + 0.5);
-                        let (tv, sv) = if level {
-                            let (tv, sv, _) = columns[x * cols + n];
-                            (tv, sv)
-                        } else {
-                            geom.cast_vertical(view.o, d)
-                        };
+                        let (tv, sv) = geom.cast_vertical(view.o, d);
                         geom.resolve(view.o, d, tv, sv).0
                     });
                     drow[x] = t as f32;
@@ -372,7 +442,7 @@ impl Renderer {
     /// per-pixel hashed permutations), the same pattern every frame.
     fn exact(&mut self, view: &View, lum: &mut Image<f32>) {
         let (w, h) = (self.lens.width_px as usize, self.lens.height_px as usize);
-        lum.reset(w, h, 0.0);
+        fit(lum, w, h);
         let spp = self.config.exact_samples_per_pixel as usize;
         let seed = self.config.seed;
         let lens = &self.lens;
@@ -425,6 +495,15 @@ impl Renderer {
                 }
             },
         );
+    }
+}
+
+/// Size `img` to `width × height`, keeping its (stale) contents when the
+/// size already fits: for buffers whose every pixel is then overwritten
+/// (a full reset was a visible memset per buffer per frame).
+pub(crate) fn fit(img: &mut Image<f32>, width: usize, height: usize) {
+    if img.width != width || img.height != height || img.data.len() != width * height {
+        img.reset(width, height, 0.0);
     }
 }
 

@@ -26,6 +26,8 @@ pub(crate) struct MipTexture {
     /// Texels per metre `[along, up]` of each level (hoisted out of the
     /// per-lookup arithmetic: a division per lookup showed in profiles).
     level_scale: Vec<[f64; 2]>,
+    /// Per level, for the f32 lookups of the level-camera path.
+    level32: Vec<Level32>,
     /// Texels per metre at level 0, `[along, up]`.
     pub texels_per_m: [f64; 2],
     /// Tile size in metres `[along, up]`.
@@ -67,10 +69,16 @@ impl MipTexture {
                     texels_per_m[1] * (l.height as f64 / h0),
                 ]
             })
+            .collect::<Vec<_>>();
+        let level32 = levels
+            .iter()
+            .zip(&level_scale)
+            .map(|(l, &scale)| Level32::new(l, scale))
             .collect();
         Self {
             levels,
             level_scale,
+            level32,
             texels_per_m,
             tile_m,
         }
@@ -205,13 +213,111 @@ impl MipTexture {
         let y = v_m * sy - 0.5;
         let (xi, yi) = (floor_i64(x), floor_i64(y));
         let (fx, fy) = ((x - xi as f64) as f32, (y - yi as f64) as f32);
-        let x0 = wrap(xi, w);
-        let y0 = wrap(yi, h);
+        let pow2 = self.level32.get(level).is_some_and(|l| l.pow2);
+        // (The f64 path reads the unpadded levels.)
+        let x0 = wrap(xi, w, pow2);
+        let y0 = wrap(yi, h, pow2);
         let x1 = if x0 + 1 == w { 0 } else { x0 + 1 };
         let y1 = if y0 + 1 == h { 0 } else { y0 + 1 };
         let d = &img.data;
         let (a, b) = (d[y0 * w + x0], d[y0 * w + x1]);
         let (c, e) = (d[y1 * w + x0], d[y1 * w + x1]);
+        let top = a + fx * (b - a);
+        let bottom = c + fx * (e - c);
+        top + fy * (bottom - top)
+    }
+}
+
+impl MipTexture {
+    /// [`Self::sample`] in f32 for the level-camera path. Coordinates are
+    /// converted to 16.16 fixed point (one conversion each; the shift is
+    /// the floor), so `|u|, |v|` must stay below ~32 000 texels: callers
+    /// reduce them to a tile or to a tile-aligned origin.
+    #[inline(always)]
+    pub fn sample32(&self, u_m: f32, v_m: f32, lod: f32) -> f32 {
+        let max_level = (self.level32.len() - 1) as f32;
+        let lod = if lod > 0.0 { lod } else { 0.0 };
+        let lod = if lod < max_level { lod } else { max_level };
+        let l0 = lod as i32 as usize; // 0 ≤ lod: truncation is floor
+        let frac = lod - l0 as f32;
+        let Some(level) = self.level32.get(l0) else {
+            return 0.0;
+        };
+        let a = level.bilinear(u_m, v_m);
+        if frac > 0.0
+            && let Some(next) = self.level32.get(l0 + 1)
+        {
+            let b = next.bilinear(u_m, v_m);
+            a + frac * (b - a)
+        } else {
+            a
+        }
+    }
+}
+
+/// One mip level for the f32 lookups: the texels with the first column
+/// repeated after the last and the first row after the bottom one, so the
+/// four texels of a bilinear lookup are always `i, i + 1, i + s, i + s + 1`
+/// (no wrap per neighbour, one bounds check).
+#[derive(Debug, Clone)]
+struct Level32 {
+    data: Vec<f32>,
+    /// Texels per metre `[along, up]`, times 65 536 (16.16 fixed point).
+    scale_fx: [f32; 2],
+    width: usize,
+    height: usize,
+    stride: usize,
+    /// Index wrap by mask (decided once: `is_power_of_two` is a software
+    /// popcount on the baseline target).
+    pow2: bool,
+}
+
+impl Level32 {
+    fn new(img: &Image<f32>, scale: [f64; 2]) -> Self {
+        let (w, h) = (img.width, img.height);
+        let stride = w + 1;
+        let mut data = Vec::with_capacity(stride * (h + 1));
+        for y in 0..=h {
+            let row = &img.data[(y % h) * w..(y % h + 1) * w];
+            data.extend_from_slice(row);
+            data.push(row[0]);
+        }
+        Self {
+            data,
+            scale_fx: [(scale[0] * 65536.0) as f32, (scale[1] * 65536.0) as f32],
+            width: w,
+            height: h,
+            stride,
+            pow2: w.is_power_of_two() && h.is_power_of_two(),
+        }
+    }
+
+    #[inline(always)]
+    fn bilinear(&self, u_m: f32, v_m: f32) -> f32 {
+        // Texel centres sit at half-integers: shift by half a texel.
+        let xf = ((u_m * self.scale_fx[0]) as i32).wrapping_sub(32768);
+        let yf = ((v_m * self.scale_fx[1]) as i32).wrapping_sub(32768);
+        let (xi, yi) = (xf >> 16, yf >> 16);
+        const INV: f32 = 1.0 / 65536.0;
+        let (fx, fy) = ((xf & 0xffff) as f32 * INV, (yf & 0xffff) as f32 * INV);
+        let (x0, y0) = if self.pow2 {
+            // Two's complement: the mask wraps negative indices too.
+            (
+                (xi & (self.width as i32 - 1)) as usize,
+                (yi & (self.height as i32 - 1)) as usize,
+            )
+        } else {
+            (
+                xi.rem_euclid(self.width as i32) as usize,
+                yi.rem_euclid(self.height as i32) as usize,
+            )
+        };
+        let i = y0 * self.stride + x0;
+        let s = self.stride;
+        let Some(q) = self.data.get(i..i + s + 2) else {
+            return 0.0;
+        };
+        let (a, b, c, e) = (q[0], q[1], q[s], q[s + 1]);
         let top = a + fx * (b - a);
         let bottom = c + fx * (e - c);
         top + fy * (bottom - top)
@@ -226,10 +332,11 @@ pub(crate) fn floor_i64(x: f64) -> i64 {
     if (t as f64) > x { t - 1 } else { t }
 }
 
-/// `i mod n` into `0..n`; a mask for the usual power-of-two sizes.
+/// `i mod n` into `0..n`; a mask for the usual power-of-two sizes
+/// (`pow2`, decided once per level).
 #[inline]
-fn wrap(i: i64, n: usize) -> usize {
-    if n.is_power_of_two() {
+fn wrap(i: i64, n: usize, pow2: bool) -> usize {
+    if pow2 {
         (i & (n as i64 - 1)) as usize
     } else {
         i.rem_euclid(n as i64) as usize
@@ -245,6 +352,16 @@ pub(crate) fn log2_approx(x: f64) -> f64 {
     let exp = ((bits >> 52) & 0x7ff) as i64 - 1023;
     let mant = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
     exp as f64 + (mant - 1.0)
+}
+
+/// [`log2_approx`] in f32 (same construction: exponent plus the
+/// mantissa's linear interpolation; continuous and monotone).
+#[inline(always)]
+pub(crate) fn log2_approx32(x: f32) -> f32 {
+    let bits = x.to_bits();
+    let exp = ((bits >> 23) & 0xff) as i32 - 127;
+    let mant = f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000);
+    exp as f32 + (mant - 1.0)
 }
 
 /// The baked textures of one scene's materials, rebuilt only when the

@@ -339,25 +339,34 @@ impl ColumnFrame {
         })
     }
 
-    /// [`shade`] of the column's surface for a ray `o + t·d` of the column
-    /// (the footprint was fixed by [`Self::new`]).
-    #[inline]
-    pub fn shade(&self, textures: &[MipTexture], o: DVec3, d: DVec3, t: f64) -> f32 {
-        let f = &self.frame;
-        let Some(tex) = textures.get(f.material) else {
-            return 0.0;
-        };
-        let v = (o.z + d.z * t) + self.v_offset;
-        let lod = match self.lod_terms {
-            Some([au, bu, av0, av1, bv0, bv1, bias]) => {
-                let (av, bv) = (av0 - d.z * av1, bv0 - d.z * bv1);
-                footprint_lod(au * au + av * av, bu * bu + bv * bv) + bias
-            }
-            None => 0.0,
-        };
-        let albedo = tex.sample(f.uv[0], v, lod) as f64;
-        (albedo * self.irradiance) as f32
+    /// The terms the f32 level path needs: texture `u` reduced to one tile,
+    /// `v_base` with `v = v_base − b·t` (camera height plus texture offset,
+    /// reduced to one tile), irradiance, footprint terms `[au, bu, av0,
+    /// av1, bv0, bv1]` with `av = av0 + b·av1`, `bv = bv0 + b·bv1` for a
+    /// ray with `d.z = −b`, and the material. `None` without footprint or
+    /// texture.
+    pub fn level_terms(&self, textures: &[MipTexture], o_z: f64) -> Option<LevelTerms> {
+        let [au, bu, av0, av1, bv0, bv1, _bias] = self.lod_terms?;
+        let tex = textures.get(self.frame.material)?;
+        let [tu, tv] = tex.tile_m;
+        Some(LevelTerms {
+            u_m: self.frame.uv[0].rem_euclid(tu),
+            v_base: (o_z + self.v_offset).rem_euclid(tv),
+            irradiance: self.irradiance,
+            lod: [au, bu, av0, av1, bv0, bv1],
+            material: self.frame.material,
+        })
     }
+}
+
+/// See [`ColumnFrame::level_terms`].
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct LevelTerms {
+    pub u_m: f64,
+    pub v_base: f64,
+    pub irradiance: f64,
+    pub lod: [f64; 6],
+    pub material: usize,
 }
 
 /// Mip level for a footprint with squared axis lengths `la`, `lb` (texels²).

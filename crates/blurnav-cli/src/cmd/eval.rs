@@ -40,6 +40,10 @@ pub struct Args {
     /// Configuration file (TOML); missing fields take their defaults.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
+    /// ONNX depth model for the `onnx-depth` method (sets
+    /// `onnx_depth.model_path`; needs a build with `--features onnx`).
+    #[arg(long, value_name = "FILE")]
+    pub onnx_model: Option<PathBuf>,
     /// Output folder.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
@@ -50,7 +54,11 @@ pub struct Args {
 
 /// Run the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let config = super::experiment_config(args.config.as_deref(), args.resolution.as_deref())?;
+    let mut config = super::experiment_config(args.config.as_deref(), args.resolution.as_deref())?;
+    if let Some(model) = &args.onnx_model {
+        config.onnx_depth.model_path = model.clone();
+        config.validate().context("--onnx-model")?;
+    }
     let methods: Vec<Method> = args
         .methods
         .iter()

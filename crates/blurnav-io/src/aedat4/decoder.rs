@@ -1,6 +1,6 @@
 //! AEDAT4 decoder: packet by packet, buffers reused across packets.
 
-use std::io::{BufReader, Read, Seek, SeekFrom};
+use std::io::{BufRead, BufReader, Read, Seek, SeekFrom};
 
 use blurnav_core::EventBuffer;
 
@@ -12,20 +12,33 @@ use crate::{Format, Metadata};
 
 const MAGIC: &[u8; 14] = b"#!AER-DAT4.0\r\n";
 
+/// Read buffer. A packet wholly inside it is decompressed straight from it
+/// (no copy into `payload`); DV's packets are mostly well under 64 KiB
+/// compressed, so most are. Larger buffers measured no faster and take
+/// more of the L2 cache the packet and the batch columns live in.
+const READ_BUFFER_BYTES: usize = 1 << 17;
+
+/// A packet's decompression: codec state and the reused output buffer.
+struct Inflater {
+    compression: Aedat4Compression,
+    /// Decompressed packet: `plain[..plain_len]` (the LZ4 path reuses the
+    /// buffer's length; bytes past `plain_len` are stale).
+    plain: Vec<u8>,
+    plain_len: usize,
+    zstd: Option<zstd::bulk::Decompressor<'static>>,
+}
+
 struct Aedat4Decoder {
     src: BufReader<Box<dyn Source>>,
     /// File offset of the next packet header.
     pos: u64,
     /// Packets end here (data table position, or file length).
     end: u64,
-    compression: Aedat4Compression,
     event_stream: Option<i32>,
+    /// Payload bytes copied out of `src` when its buffer does not hold the
+    /// whole packet (and for the data table).
     payload: Vec<u8>,
-    /// Decompressed packet: `plain[..plain_len]` (the LZ4 path reuses the
-    /// buffer's length; bytes past `plain_len` are stale).
-    plain: Vec<u8>,
-    plain_len: usize,
-    zstd: Option<zstd::bulk::Decompressor<'static>>,
+    inflater: Inflater,
     /// Event-stream packets from the data table, by byte offset.
     table: Vec<PacketEntry>,
     window: Option<(i64, i64)>,
@@ -46,7 +59,7 @@ fn truncated(at: u64, what: &str) -> impl Fn(std::io::Error) -> Fault + '_ {
 }
 
 pub(crate) fn open(src: Box<dyn Source>) -> FResult<(Metadata, Box<dyn Decoder>)> {
-    let mut src = BufReader::with_capacity(1 << 16, src);
+    let mut src = BufReader::with_capacity(READ_BUFFER_BYTES, src);
     let file_len = src.seek(SeekFrom::End(0))?;
     src.seek(SeekFrom::Start(0))?;
     let mut magic = [0u8; 18];
@@ -106,12 +119,14 @@ pub(crate) fn open(src: Box<dyn Source>) -> FResult<(Metadata, Box<dyn Decoder>)
         src,
         pos: data_start,
         end,
-        compression,
         event_stream: ev.map(|s| s.id),
         payload: Vec::new(),
-        plain: Vec::new(),
-        plain_len: 0,
-        zstd: None,
+        inflater: Inflater {
+            compression,
+            plain: Vec::new(),
+            plain_len: 0,
+            zstd: None,
+        },
         table: Vec::new(),
         window: None,
         undelivered: 0..0,
@@ -158,8 +173,8 @@ impl Aedat4Decoder {
         self.src
             .read_exact(&mut raw)
             .map_err(truncated(at, "data table"))?;
-        let r = self.decompress(&raw, at).and_then(|()| {
-            let body = size_prefixed(&self.plain[..self.plain_len])
+        let r = self.inflater.decompress(&raw, at).and_then(|()| {
+            let body = size_prefixed(self.inflater.plain())
                 .map_err(|r| Fault::byte(at, format!("data table: {r}")))?;
             flatbuf::read_data_table(body).map_err(|r| Fault::byte(at, format!("data table: {r}")))
         });
@@ -167,6 +182,22 @@ impl Aedat4Decoder {
         r
     }
 
+    /// `pos`: the payload offset, which is what the table's ByteOffset holds.
+    fn skip_by_table(&self, pos: u64) -> bool {
+        let Some((t0, t1)) = self.window else {
+            return false;
+        };
+        match self
+            .table
+            .binary_search_by_key(&(pos as i64), |e| e.byte_offset)
+        {
+            Ok(i) => self.table[i].t_end < t0 || self.table[i].t_start >= t1,
+            Err(_) => false,
+        }
+    }
+}
+
+impl Inflater {
     /// Decompress `raw` (a packet payload at file offset `at`) into `self.plain`.
     fn decompress(&mut self, raw: &[u8], at: u64) -> FResult<()> {
         let limit = MAX_PACKET_BYTES as u64 + 1;
@@ -228,18 +259,9 @@ impl Aedat4Decoder {
         Ok(())
     }
 
-    /// `pos`: the payload offset, which is what the table's ByteOffset holds.
-    fn skip_by_table(&self, pos: u64) -> bool {
-        let Some((t0, t1)) = self.window else {
-            return false;
-        };
-        match self
-            .table
-            .binary_search_by_key(&(pos as i64), |e| e.byte_offset)
-        {
-            Ok(i) => self.table[i].t_end < t0 || self.table[i].t_start >= t1,
-            Err(_) => false,
-        }
+    /// The decompressed packet.
+    fn plain(&self) -> &[u8] {
+        &self.plain[..self.plain_len]
     }
 }
 
@@ -250,28 +272,40 @@ impl Aedat4Decoder {
         let n = (r.len() / 16).min(max);
         let end = r.start + 16 * n;
         // DV's 16-byte records: t i64, x i16, y i16, polarity u8, padding.
-        // Fixed-size arrays and `extend` over exact-size iterators give
-        // loops without bounds or capacity checks, one column at a time.
-        let (recs, _) = self.plain[r.start..end].as_chunks::<16>();
-        if let Some(e) = recs.iter().find(|e| e[9] & 0x80 != 0 || e[11] & 0x80 != 0) {
+        // `extend` over exact-size iterators of fixed-size arrays: one
+        // reservation per column and loops without bounds or capacity
+        // checks (nor the zero-fill of a resize); the sign bits of x and y
+        // are OR-ed up on the way and checked once after.
+        let (recs, _) = self.inflater.plain[r.start..end].as_chunks::<16>();
+        let len = out.len();
+        let mut sign = 0u8;
+        out.t_us.extend(
+            recs.iter()
+                .map(|e| i64::from_le_bytes([e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7]])),
+        );
+        out.x.extend(recs.iter().map(|e| {
+            sign |= e[9] | e[11];
+            u16::from_le_bytes([e[8], e[9]])
+        }));
+        out.y
+            .extend(recs.iter().map(|e| u16::from_le_bytes([e[10], e[11]])));
+        out.on.extend(recs.iter().map(|e| e[12] != 0));
+        if sign & 0x80 != 0
+            && let Some(e) = recs.iter().find(|e| e[9] & 0x80 != 0 || e[11] & 0x80 != 0)
+        {
             let t = i64::from_le_bytes([e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7]]);
             let x = i16::from_le_bytes([e[8], e[9]]);
             let y = i16::from_le_bytes([e[10], e[11]]);
+            out.t_us.truncate(len);
+            out.x.truncate(len);
+            out.y.truncate(len);
+            out.on.truncate(len);
             self.undelivered = 0..0;
             return Err(Fault::byte(
                 self.packet_at,
                 format!("event packet: event at t = {t} has negative coordinates ({x}, {y})"),
             ));
         }
-        out.t_us.extend(
-            recs.iter()
-                .map(|e| i64::from_le_bytes([e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7]])),
-        );
-        out.x
-            .extend(recs.iter().map(|e| u16::from_le_bytes([e[8], e[9]])));
-        out.y
-            .extend(recs.iter().map(|e| u16::from_le_bytes([e[10], e[11]])));
-        out.on.extend(recs.iter().map(|e| e[12] != 0));
         self.undelivered = end..r.end;
         Ok(())
     }
@@ -329,17 +363,28 @@ impl Decoder for Aedat4Decoder {
                 self.src.seek_relative(i64::from(size))?;
                 continue;
             }
-            let mut raw = std::mem::take(&mut self.payload);
-            raw.resize(size as usize, 0);
-            let r = self
-                .src
-                .read_exact(&mut raw)
-                .map_err(truncated(at + 8, "packet payload"));
-            let r = r.and_then(|()| self.decompress(&raw, at + 8));
-            self.payload = raw;
-            r?;
+            let size = size as usize;
+            if self.src.buffer().is_empty() {
+                self.src.fill_buf()?;
+            }
+            if let Some(raw) = self.src.buffer().get(..size) {
+                // The whole payload is in the read buffer: no copy.
+                let r = self.inflater.decompress(raw, at + 8);
+                self.src.consume(size);
+                r?;
+            } else {
+                let mut raw = std::mem::take(&mut self.payload);
+                raw.resize(size, 0);
+                let r = self
+                    .src
+                    .read_exact(&mut raw)
+                    .map_err(truncated(at + 8, "packet payload"));
+                let r = r.and_then(|()| self.inflater.decompress(&raw, at + 8));
+                self.payload = raw;
+                r?;
+            }
             let bad = |r: String| Fault::byte(at + 8, format!("event packet: {r}"));
-            let body = size_prefixed(&self.plain[..self.plain_len]).map_err(bad)?;
+            let body = size_prefixed(self.inflater.plain()).map_err(bad)?;
             let fb = Buf(body);
             let root = fb.root(Some(b"EVTS")).map_err(bad)?;
             let Some(field) = fb.field(root, 0).map_err(bad)? else {
@@ -356,5 +401,45 @@ impl Decoder for Aedat4Decoder {
     fn restrict_time(&mut self, t0_us: i64, t1_us: i64) -> FResult<()> {
         self.window = Some((t0_us, t1_us));
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::{Aedat4Compression, EventReader, Format, Metadata};
+    use blurnav_core::{Event, EventBuffer};
+
+    #[test]
+    fn negative_coordinate_is_an_error_naming_the_packet_and_delivers_nothing_of_it() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let path = dir.path().join("neg.aedat4");
+        let mut ev = EventBuffer::new();
+        for i in 0..3 {
+            ev.push(Event {
+                t_us: 0x1111_2222_3300 + i,
+                x: 5,
+                y: 6,
+                on: true,
+            });
+        }
+        let meta = Metadata::new(Format::Aedat4).with_resolution(64, 64);
+        let mut w =
+            crate::create_aedat4_writer(&path, &meta, Aedat4Compression::None).expect("writer");
+        w.write_batch(&ev).expect("write");
+        w.finish().expect("finish");
+        let mut bytes = std::fs::read(&path).expect("read");
+        let t1 = (0x1111_2222_3301i64).to_le_bytes();
+        let at = bytes
+            .windows(8)
+            .position(|b| b == t1)
+            .expect("second record");
+        bytes[at + 11] = 0x80; // y's sign bit
+        let mut r =
+            EventReader::from_bytes(bytes, None, std::path::Path::new("neg.aedat4")).expect("open");
+        let mut b = EventBuffer::new();
+        let msg = r.next_batch(&mut b).expect_err("negative y").to_string();
+        assert!(msg.contains("neg.aedat4: byte "), "{msg}");
+        assert!(msg.contains("negative coordinates (5, -32762)"), "{msg}");
+        assert!(b.is_empty());
     }
 }

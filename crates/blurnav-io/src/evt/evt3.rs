@@ -85,80 +85,215 @@ impl Decoder for Evt3Decoder {
                 &mut out.on[len..],
             );
             let mut k = 0usize;
-            let mut s_started = self.started;
+            let mut used = n;
+            let (mut pairs, _) = data[..n * 2].as_chunks::<2>();
+            if !self.started {
+                // Words before the first TIME_HIGH have no time: skip them.
+                match pairs.iter().position(|b| b[1] >> 4 == 0x8) {
+                    Some(i) => {
+                        let payload = u32::from(u16::from_le_bytes(pairs[i]) & 0x0fff);
+                        self.started = true;
+                        self.high12 = payload;
+                        self.time_base = i64::from(payload) << 12;
+                        self.time = self.time_base;
+                        pairs = &pairs[i + 1..];
+                    }
+                    None => pairs = &[],
+                }
+            }
+            let skipped = n - pairs.len();
             let (mut high12, mut base, mut time) = (self.high12, self.time_base, self.time);
             let (mut y, mut bx, mut pol) = (self.y, self.base_x, self.pol);
-            let mut used = n;
-            let (pairs, _) = data[..n * 2].as_chunks::<2>();
+            // Branch-free for the common words (the type sequence is data,
+            // so a `match` mispredicts on most words): every word writes a
+            // candidate event at slot `k`, kept only for ADDR_X or for the
+            // first set bit of a vector mask; y, base x, polarity and time
+            // are updated by selects. Only a vector's further bits and a
+            // TIME_HIGH change take branches.
             for (j, b) in pairs.iter().enumerate() {
                 if k >= room {
-                    used = j;
+                    used = skipped + j;
                     break;
                 }
                 let w = u16::from_le_bytes(*b);
                 let payload = u32::from(w & 0x0fff);
                 let kind = w >> 12;
-                if !s_started {
-                    if kind != 0x8 {
-                        continue;
-                    }
-                    s_started = true;
-                    high12 = payload;
-                    base = i64::from(payload) << 12;
-                    time = base;
-                    continue;
-                }
-                match kind {
-                    0x0 => y = (payload & 0x7ff) as u16,
-                    0x2 => {
+                let is_v12 = kind == 0x4;
+                let is_vec = is_v12 | (kind == 0x5);
+                let mask = if is_v12 { payload } else { payload & 0xff };
+                let first = mask.trailing_zeros();
+                // x ≤ 2047 + 11 from an 11-bit base: fits u16.
+                t_col[k] = time;
+                x_col[k] = if is_vec { bx + first } else { payload & 0x7ff } as u16;
+                y_col[k] = y;
+                on_col[k] = if is_vec { pol } else { payload & 0x800 != 0 };
+                k += usize::from((kind == 0x2) | (is_vec & (mask != 0)));
+                if is_vec {
+                    let mut rest = mask & mask.wrapping_sub(1);
+                    while rest != 0 {
+                        let i = rest.trailing_zeros();
+                        rest &= rest - 1;
                         t_col[k] = time;
-                        x_col[k] = (payload & 0x7ff) as u16;
+                        x_col[k] = (bx + i) as u16;
                         y_col[k] = y;
-                        on_col[k] = payload & 0x800 != 0;
+                        on_col[k] = pol;
                         k += 1;
                     }
-                    0x3 => {
-                        bx = payload & 0x7ff;
-                        pol = payload & 0x800 != 0;
-                    }
-                    0x4 | 0x5 => {
-                        let (mut m, step) = if kind == 0x4 {
-                            (payload, 12)
-                        } else {
-                            (payload & 0xff, 8)
-                        };
-                        while m != 0 {
-                            let i = m.trailing_zeros();
-                            m &= m - 1;
-                            // x ≤ 2047 + 11 from an 11-bit base: fits u16.
-                            t_col[k] = time;
-                            x_col[k] = (bx + i) as u16;
-                            y_col[k] = y;
-                            on_col[k] = pol;
-                            k += 1;
-                        }
-                        bx = (bx + step) & 0x7ff;
-                    }
-                    0x6 => time = base | i64::from(payload),
-                    0x8 if payload != high12 => {
-                        let overflows = (base >> 24) + i64::from(payload + 2048 <= high12);
-                        high12 = payload;
-                        base = (overflows << 24) | (i64::from(payload) << 12);
-                        time = base;
-                    }
-                    _ => {}
+                    bx = (bx + if is_v12 { 12 } else { 8 }) & 0x7ff;
+                }
+                y = if kind == 0x0 {
+                    (payload & 0x7ff) as u16
+                } else {
+                    y
+                };
+                let is_base = kind == 0x3;
+                bx = if is_base { payload & 0x7ff } else { bx };
+                pol = if is_base { payload & 0x800 != 0 } else { pol };
+                time = if kind == 0x6 {
+                    base | i64::from(payload)
+                } else {
+                    time
+                };
+                if kind == 0x8 && payload != high12 {
+                    let overflows = (base >> 24) + i64::from(payload + 2048 <= high12);
+                    high12 = payload;
+                    base = (overflows << 24) | (i64::from(payload) << 12);
+                    time = base;
                 }
             }
             out.t_us.truncate(len + k);
             out.x.truncate(len + k);
             out.y.truncate(len + k);
             out.on.truncate(len + k);
-            self.started = s_started;
             (self.high12, self.time_base, self.time) = (high12, base, time);
             (self.y, self.base_x, self.pol) = (y, bx, pol);
             self.chunks.consume(used * 2);
             if out.len() >= target {
                 return Ok(true);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::{EventReader, Format};
+    use blurnav_core::{Event, EventBuffer};
+
+    /// The plain state machine, one `match` per word: the reference the
+    /// branch-free decoder must agree with exactly.
+    fn reference(words: &[u16]) -> Vec<Event> {
+        let mut out = Vec::new();
+        let (mut started, mut high12, mut base, mut time) = (false, 0u32, 0i64, 0i64);
+        let (mut y, mut bx, mut pol) = (0u16, 0u32, false);
+        for &w in words {
+            let p = u32::from(w & 0xfff);
+            let kind = w >> 12;
+            if !started {
+                if kind == 0x8 {
+                    (started, high12, base, time) =
+                        (true, p, i64::from(p) << 12, i64::from(p) << 12);
+                }
+                continue;
+            }
+            let mut push = |x: u32, on: bool| {
+                out.push(Event {
+                    t_us: time,
+                    x: x as u16,
+                    y,
+                    on,
+                })
+            };
+            match kind {
+                0x0 => y = (p & 0x7ff) as u16,
+                0x2 => push(p & 0x7ff, p & 0x800 != 0),
+                0x3 => (bx, pol) = (p & 0x7ff, p & 0x800 != 0),
+                0x4 | 0x5 => {
+                    let bits = if kind == 0x4 { 12 } else { 8 };
+                    for i in 0..bits {
+                        if p & (1 << i) != 0 {
+                            push(bx + i, pol);
+                        }
+                    }
+                    bx = (bx + bits) & 0x7ff;
+                }
+                0x6 => time = base | i64::from(p),
+                0x8 if p != high12 => {
+                    let overflows = (base >> 24) + i64::from(p + 2048 <= high12);
+                    high12 = p;
+                    base = (overflows << 24) | (i64::from(p) << 12);
+                    time = base;
+                }
+                _ => {}
+            }
+        }
+        out
+    }
+
+    /// A word stream with every type, dense and sparse vector masks, time
+    /// highs that climb and wrap, and junk before the first TIME_HIGH.
+    fn words(n: usize, seed: u64) -> Vec<u16> {
+        let mut s = seed;
+        let mut next = move || {
+            s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = s;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^ (z >> 31)
+        };
+        let mut high = 0u16;
+        let mut v = vec![0x2123, 0x4fff, 0x0042];
+        while v.len() < n {
+            let r = next();
+            let p = (r >> 8) as u16 & 0xfff;
+            let w = match r % 100 {
+                0..=19 => p,           // ADDR_Y
+                20..=59 => 0x2000 | p, // ADDR_X
+                60..=64 => 0x3000 | p, // VECT_BASE_X
+                65..=71 => 0x4000 | p, // VECT_12
+                72..=77 => 0x5000 | p, // VECT_8
+                78..=89 => 0x6000 | p, // TIME_LOW
+                90..=93 => {
+                    // TIME_HIGH: mostly +1, sometimes a wrap or a repeat.
+                    high = match r % 7 {
+                        0 => high,
+                        1 => 0xfff,
+                        _ => (high + 1) & 0xfff,
+                    };
+                    0x8000 | high
+                }
+                _ => ((7 + (r % 9)) as u16) << 12 | p, // other types
+            };
+            v.push(w);
+        }
+        v
+    }
+
+    fn decode(words: &[u16], batch: usize) -> Vec<Event> {
+        let mut bytes = b"% evt 3.0\n% format EVT3;height=720;width=1280\n% end\n".to_vec();
+        for w in words {
+            bytes.extend_from_slice(&w.to_le_bytes());
+        }
+        let mut r = EventReader::from_bytes(bytes, Some(Format::Evt3), std::path::Path::new("t"))
+            .expect("open");
+        r.set_batch_events(batch);
+        let (mut all, mut b) = (Vec::new(), EventBuffer::new());
+        while r.next_batch(&mut b).expect("decode") {
+            assert!(b.len() <= batch + 11, "batch of {} for {batch}", b.len());
+            all.extend(b.iter());
+        }
+        all
+    }
+
+    #[test]
+    fn branch_free_decoder_matches_the_plain_state_machine() {
+        // 300 k words = 600 kB: crosses the 256 KiB read chunks.
+        for (seed, n, batches) in [(1, 300_000, &[65_536][..]), (2, 20_000, &[1, 7, 997][..])] {
+            let w = words(n, seed);
+            let want = reference(&w);
+            assert!(want.len() > n / 3, "{} events", want.len());
+            for &batch in batches {
+                assert_eq!(decode(&w, batch), want, "seed {seed}, batch {batch}");
             }
         }
     }

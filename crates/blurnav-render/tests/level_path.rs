@@ -1,0 +1,107 @@
+//! The level-camera f32 primary pass against the general f64 path.
+//!
+//! A pose with pitch = 10⁻¹² rad is not level, so it takes the general
+//! per-ray path while seeing (to far below a pixel) the same image: the two
+//! passes must agree to f32 rounding in luminance and depth, for every
+//! anti-aliasing grid (even grids cast an extra centre ray for depth) and
+//! for scenes with and without ceiling and floor bumps.
+#![allow(clippy::unwrap_used)] // tests: a panic is the failure report
+
+mod common;
+
+use blurnav_core::{CameraPose, DVec3};
+use blurnav_render::{DofMode, RenderConfig};
+use blurnav_scene::{ForestParams, Scene};
+use common::*;
+
+fn compare(scene: &Scene, pose: CameraPose, antialias_grid: u32) {
+    let lens = cropped_lens(96, 72, 1.6);
+    let config = RenderConfig {
+        dof: DofMode::Pinhole,
+        antialias_grid,
+        ..RenderConfig::default()
+    };
+    let nearly = CameraPose {
+        pitch_rad: 1e-12,
+        ..pose
+    };
+    let level = render(&lens, &config, scene, &pose);
+    let general = render(&lens, &config, scene, &nearly);
+    let (a, b) = (&level.luminance.data, &general.luminance.data);
+    let mean = b.iter().map(|v| *v as f64).sum::<f64>() / b.len() as f64;
+    let mad = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs() as f64)
+        .sum::<f64>()
+        / a.len() as f64;
+    // f32 rounding plus the rare pixel whose ray grazes a silhouette.
+    assert!(
+        mad < 1e-4 * mean,
+        "grid {antialias_grid}, {pose:?}: mean |level − general| {mad:.3e} (mean {mean:.4})"
+    );
+    let worst_depth = level
+        .depth_m
+        .data
+        .iter()
+        .zip(&general.depth_m.data)
+        .map(|(x, y)| ((x - y) / y).abs())
+        .filter(|e| *e > 1e-4)
+        .count();
+    assert!(
+        worst_depth <= a.len() / 500,
+        "grid {antialias_grid}, {pose:?}: {worst_depth} pixels with depth off by > 1e-4"
+    );
+}
+
+#[test]
+fn level_pass_matches_the_general_path() {
+    let scene = default_scene();
+    let poses = [
+        CameraPose::level(DVec3::new(1.5, 5.0, 1.2), 0.0),
+        CameraPose::level(DVec3::new(6.0, 3.0, 1.0), 0.4),
+        CameraPose::level(DVec3::new(20.0, 8.0, 0.5), 2.8),
+    ];
+    for pose in poses {
+        compare(&scene, pose, 1);
+    }
+    compare(&scene, poses[1], 2);
+    compare(&scene, poses[2], 3);
+}
+
+#[test]
+fn level_pass_matches_without_ceiling_or_bumps() {
+    let params = ForestParams {
+        ceiling_height_m: None,
+        floor_bump_amplitude_m: 0.0,
+        ..ForestParams::default()
+    };
+    let scene = Scene::generate(&params, 4).unwrap();
+    compare(
+        &scene,
+        CameraPose::level(DVec3::new(2.0, 5.0, 1.5), -0.3),
+        1,
+    );
+}
+
+#[test]
+fn level_pass_is_bit_identical_on_1_and_2_threads() {
+    let scene = default_scene();
+    let lens = cropped_lens(96, 72, 1.6);
+    let pose = CameraPose::level(DVec3::new(2.0, 4.0, 1.1), 0.2);
+    for grid in [1, 2] {
+        let config = RenderConfig {
+            antialias_grid: grid,
+            ..config(DofMode::Fast, 1)
+        };
+        let run = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| render(&lens, &config, &scene, &pose))
+        };
+        let (one, two) = (run(1), run(2));
+        assert_eq!(one, two, "antialias_grid {grid}");
+    }
+}
