@@ -49,6 +49,25 @@ impl FrameMethod {
         Ok(started.elapsed().as_secs_f64() * 1e6)
     }
 
+    /// The shared policy on the current mask, as this step's observation
+    /// (`started`: when the map step began; `pixels`: pixels it read).
+    fn observation(
+        &mut self,
+        goal_bearing_rad: (f64, f64),
+        started: Instant,
+        render_us: f64,
+        pixels: usize,
+    ) -> Observation {
+        let command = self.command(goal_bearing_rad);
+        Observation {
+            command,
+            events_in_window: pixels,
+            perception_us: started.elapsed().as_secs_f64() * 1e6,
+            render_us,
+            emulate_us: 0.0,
+        }
+    }
+
     /// The shared policy on the current mask.
     fn command(&mut self, goal_bearing_rad: (f64, f64)) -> Command {
         let command = command_from_obstacle_mask(
@@ -99,14 +118,8 @@ impl MapSource for GtDepthSource {
         let render_us = c.render(scene, &motion.pose)?;
         let started = Instant::now();
         self.obstacles.compute(&c.frame.depth_m, &mut c.mask)?;
-        let command = c.command(goal_bearing_rad);
-        Ok(Observation {
-            command,
-            events_in_window: c.frame.depth_m.data.len(),
-            perception_us: started.elapsed().as_secs_f64() * 1e6,
-            render_us,
-            emulate_us: 0.0,
-        })
+        let pixels = c.frame.depth_m.data.len();
+        Ok(c.observation(goal_bearing_rad, started, render_us, pixels))
     }
 
     fn snapshot(&self) -> Snapshot<'_> {
@@ -196,18 +209,12 @@ impl MapSource for FlowSource {
             // jump): the policy's memory of earlier views does not apply.
             c.policy.reset();
         }
-        let command = c.command(goal_bearing_rad);
-        let perception_us = started.elapsed().as_secs_f64() * 1e6;
+        let pixels = c.frame.luminance.data.len();
+        let observation = c.observation(goal_bearing_rad, started, render_us, pixels);
         // Keep this frame for the next step (a swap: no allocation).
         std::mem::swap(&mut self.previous, &mut c.frame.luminance);
         self.previous_at = Some((motion.pose, motion.t_start_us, motion.window_index));
-        Ok(Observation {
-            command,
-            events_in_window: self.previous.data.len(),
-            perception_us,
-            render_us,
-            emulate_us: 0.0,
-        })
+        Ok(observation)
     }
 
     fn snapshot(&self) -> Snapshot<'_> {
@@ -257,14 +264,8 @@ impl MapSource for OnnxDepthSource {
         let render_us = c.render(scene, &motion.pose)?;
         let started = Instant::now();
         self.network.compute(&c.frame.luminance, &mut c.mask)?;
-        let command = c.command(goal_bearing_rad);
-        Ok(Observation {
-            command,
-            events_in_window: c.frame.luminance.data.len(),
-            perception_us: started.elapsed().as_secs_f64() * 1e6,
-            render_us,
-            emulate_us: 0.0,
-        })
+        let pixels = c.frame.luminance.data.len();
+        Ok(c.observation(goal_bearing_rad, started, render_us, pixels))
     }
 
     fn snapshot(&self) -> Snapshot<'_> {

@@ -689,12 +689,12 @@ fn add_chords<const N: usize>(
 /// `max` as a plain select (`f32::max`'s NaN rules cost instructions; no
 /// NaN reaches these).
 #[inline(always)]
-fn max32(a: f32, b: f32) -> f32 {
+pub(crate) fn max32(a: f32, b: f32) -> f32 {
     if a > b { a } else { b }
 }
 
 #[inline(always)]
-fn min32(a: f32, b: f32) -> f32 {
+pub(crate) fn min32(a: f32, b: f32) -> f32 {
     if a < b { a } else { b }
 }
 

@@ -18,6 +18,7 @@
 
 use blurnav_core::DVec3;
 
+use crate::dof::{max32, min32};
 use crate::texture::{MipTexture, log2_approx32};
 use crate::trace::{ColumnFrame, SceneGeom};
 
@@ -461,18 +462,6 @@ fn floor_row(
         pu[k] = fox + t * hx;
         pv[k] = foy + t * hy;
     }
-}
-
-/// `max` as a plain select (`f32::max`'s NaN rules cost extra
-/// instructions per lane; no NaN reaches these).
-#[inline(always)]
-fn max32(a: f32, b: f32) -> f32 {
-    if a > b { a } else { b }
-}
-
-#[inline(always)]
-fn min32(a: f32, b: f32) -> f32 {
-    if a < b { a } else { b }
 }
 
 /// Ceiling candidates of a row above the horizon (`b < 0`).
