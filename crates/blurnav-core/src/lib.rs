@@ -25,6 +25,7 @@ mod event;
 mod image;
 mod lens;
 mod pose;
+pub mod simd;
 
 pub use config::{ConfigError, check_finite, check_positive};
 pub use event::{Event, EventBuffer, EventLabel, EventSlice};

@@ -8,7 +8,7 @@ use std::time::Instant;
 use blurnav_baselines::{BodyMotion, FlowConfig, FlowObstacles, GtDepthConfig, GtDepthObstacles};
 use blurnav_core::{CameraPose, Image, ThinLens};
 use blurnav_focus::{Command, PerceptionConfig, PolicyState, command_from_obstacle_mask};
-use blurnav_render::{DofMode, Frame, Renderer};
+use blurnav_render::{Frame, Renderer};
 use blurnav_scene::Scene;
 
 use crate::method::{MapSource, Method, Observation, Snapshot, WindowMotion};
@@ -94,10 +94,7 @@ pub struct GtDepthSource {
 impl GtDepthSource {
     /// A source with the configured camera at f/22 and the default band.
     pub fn new(config: &BlurnavConfig) -> Result<Self, EvalError> {
-        let mut common = FrameMethod::new(config, Method::GtDepth)?;
-        // Only the depth is read, and depth is the pinhole ray's in every
-        // mode: skip the defocus gather.
-        common.renderer.set_dof_mode(DofMode::Pinhole);
+        let common = FrameMethod::new(config, Method::GtDepth)?;
         let obstacles = GtDepthObstacles::new(&GtDepthConfig::default(), &common.lens)?;
         Ok(Self { common, obstacles })
     }
@@ -115,7 +112,11 @@ impl MapSource for GtDepthSource {
         goal_bearing_rad: (f64, f64),
     ) -> Result<Observation, EvalError> {
         let c = &mut self.common;
-        let render_us = c.render(scene, &motion.pose)?;
+        // Only the depth is read: no shading, no depth of field.
+        let render_started = Instant::now();
+        c.renderer
+            .render_depth(scene, &motion.pose, &mut c.frame.depth_m)?;
+        let render_us = render_started.elapsed().as_secs_f64() * 1e6;
         let started = Instant::now();
         self.obstacles.compute(&c.frame.depth_m, &mut c.mask)?;
         let pixels = c.frame.depth_m.data.len();
@@ -125,7 +126,8 @@ impl MapSource for GtDepthSource {
     fn snapshot(&self) -> Snapshot<'_> {
         let c = &self.common;
         Snapshot {
-            luminance: Some(&c.frame.luminance),
+            // (Depth-only renders: no luminance.)
+            luminance: None,
             event_frame: None,
             map: Some(&c.frame.depth_m),
             target_px: c.last_target_px,

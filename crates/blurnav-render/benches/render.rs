@@ -7,6 +7,8 @@
 //! against in the same run), the pinhole render (fast = pinhole + DoF
 //! gather), and exact-mode seconds per frame at the tests' 64 samples per
 //! pixel; then the ratio to the figures before the rewrite (kept below).
+//! Also the closed loop's other frames: fast mode at f/22 (whose sub-pixel
+//! blur takes the direct small-blur gather) and depth-only renders.
 //! Then divan times each mode.
 //!
 //! `cargo bench -p blurnav-render --bench render`
@@ -18,7 +20,14 @@ use blurnav_render::{DofMode, Frame, RenderConfig, Renderer};
 use blurnav_scene::{ForestParams, Scene};
 
 fn setup(mode: DofMode) -> (Renderer, Scene, CameraPose, Frame) {
-    let lens = ThinLens::default();
+    setup_at(mode, ThinLens::default().f_number)
+}
+
+fn setup_at(mode: DofMode, f_number: f64) -> (Renderer, Scene, CameraPose, Frame) {
+    let lens = ThinLens {
+        f_number,
+        ..ThinLens::default()
+    };
     let config = RenderConfig {
         dof: mode,
         ..RenderConfig::default()
@@ -56,17 +65,38 @@ fn process_cpu_s() -> Option<f64> {
 /// (wall seconds per frame, CPU seconds per frame) on a pool of `threads`.
 fn seconds_per_frame(
     mode: DofMode,
-    pose_of: impl Fn(usize) -> CameraPose + Sync,
+    pose_of: impl Fn(usize) -> CameraPose + Send + Sync,
     frames: usize,
     threads: usize,
 ) -> (f64, Option<f64>) {
-    let (mut r, scene, _, mut frame) = setup(mode);
+    timed(mode, 1.6, false, pose_of, frames, threads)
+}
+
+/// [`seconds_per_frame`] at `f_number`, full frames or (`depth_only`)
+/// [`Renderer::render_depth`].
+fn timed(
+    mode: DofMode,
+    f_number: f64,
+    depth_only: bool,
+    pose_of: impl Fn(usize) -> CameraPose + Send + Sync,
+    frames: usize,
+    threads: usize,
+) -> (f64, Option<f64>) {
+    let (mut r, scene, _, mut frame) = setup_at(mode, f_number);
+    let mut one = move |k: usize| {
+        if depth_only {
+            r.render_depth(&scene, &pose_of(k), &mut frame.depth_m)
+        } else {
+            r.render(&scene, &pose_of(k), &mut frame)
+        }
+        .expect("render")
+    };
     pool(threads).install(|| {
-        r.render(&scene, &pose_of(0), &mut frame).expect("render");
+        one(0);
         let c0 = process_cpu_s();
         let t0 = Instant::now();
         for k in 0..frames {
-            r.render(&scene, &pose_of(k), &mut frame).expect("render");
+            one(k);
         }
         let wall = t0.elapsed().as_secs_f64() / frames as f64;
         let cpu = c0
@@ -125,6 +155,19 @@ fn main() {
             "  level f32 pass vs general f64 pass (same run): fast {:.2}x; DoF gather {:.1} ms CPU/frame",
             t / f,
             1e3 * (f - p)
+        );
+    }
+    // The closed loop's other frames: f/22 (events-pinhole, flow) and
+    // depth only (gt-depth), against the pinhole render in this run.
+    let f22 = timed(DofMode::Fast, 22.0, false, moving, 120, 2);
+    report("fast at f/22, 2 threads", f22, 2, None);
+    let depth = timed(DofMode::Fast, 1.6, true, moving, 120, 2);
+    report("depth only, 2 threads", depth, 2, None);
+    if let (Some(f), Some(d), Some(p)) = (f22.1, depth.1, pin2.1) {
+        println!(
+            "  vs pinhole (same run): f/22 gather {:.1} ms CPU/frame; depth only {:.1}x faster",
+            1e3 * (f - p),
+            p / d
         );
     }
     let exact = seconds_per_frame(DofMode::Exact, moving, 1, 2);

@@ -22,7 +22,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         dof: mode,
         ..RenderConfig::default()
     };
-    let mut renderer = Renderer::new(&ThinLens::default(), &config)?;
+    // BLURNAV_F_NUMBER=22 renders through another aperture.
+    let mut lens = ThinLens::default();
+    if let Some(n) = std::env::var("BLURNAV_F_NUMBER")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        lens.f_number = n;
+    }
+    let mut renderer = Renderer::new(&lens, &config)?;
     let scene = Scene::generate(&ForestParams::default(), 1)?;
     let pose = CameraPose::level(DVec3::new(1.5, 5.0, 1.2), 0.0);
     let mut frame = Frame::new(640, 480);
@@ -32,8 +40,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(0);
+    let mut best = f64::INFINITY;
     for _ in 0..repeat {
+        let started = std::time::Instant::now();
         renderer.render(&scene, &pose, &mut frame)?;
+        best = best.min(started.elapsed().as_secs_f64());
+    }
+    if repeat > 0 {
+        eprintln!("fastest of {repeat} frames: {:.2} ms", best * 1e3);
     }
     let bytes: Vec<u8> = frame
         .luminance

@@ -251,10 +251,192 @@ pub(crate) fn gather(
     // Every pixel is written below: only a size change needs a reset.
     crate::fit(out, w, h);
     crate::fit(coc, w, h);
-    crate::fit(&mut s.radius, w, h);
     if w == 0 || h == 0 {
         return;
     }
+    if small_blur_everywhere(depth, model) {
+        gather_small(sharp, depth, model, coc, out);
+    } else {
+        gather_general(sharp, depth, model, s, coc, out);
+    }
+}
+
+/// Thin-lens CoC diameter in pixels at z-depth `z` (the lens's `coc_px`,
+/// folded: `c(Z)/p = c(∞)/p · |Z − Z_f| / Z`).
+#[inline(always)]
+fn coc32(k_inf: f32, z_f: f32, z: f32) -> f32 {
+    if z.is_finite() {
+        k_inf * (z - z_f).abs() / z
+    } else {
+        k_inf
+    }
+}
+
+/// Whether every pixel's gather radius is small enough for
+/// [`gather_small`]: at most one row above and below (radius < 1.5 px) and
+/// a radius spread within the smooth-tile tolerance, so the general gather
+/// would plan every tile [`Plan::Smooth`]. Nearly every frame at f/22 is
+/// such a frame (radius ≈ 0.6 px). The CoC is largest at the nearest depth
+/// or at infinity (it falls towards the focus from either side), so the
+/// nearest depth bounds it.
+fn small_blur_everywhere(depth: &Image<f32>, model: &BlurModel<'_>) -> bool {
+    let zmin = depth
+        .data
+        .par_chunks(64 * 1024)
+        .map(|c| c.iter().copied().fold(f32::INFINITY, min32))
+        .reduce(|| f32::INFINITY, min32);
+    // (NaN or non-positive depth: leave it to the general gather.)
+    if zmin.is_nan() || zmin <= 0.0 {
+        return false;
+    }
+    let k_inf = model.coc_at_infinity_px as f32;
+    let cmax = max32(coc32(k_inf, model.focus_distance_m as f32, zmin), k_inf);
+    let rmax = model
+        .radius_map
+        .map32(min32(0.5 * cmax, model.half_cap_px as f32));
+    // (The margin covers f32 rounding of the per-pixel CoC near `zmin`.)
+    rmax + 0.01 < 1.5 && rmax + 0.01 <= 0.5 + model.tolerance_px
+}
+
+/// The smooth disc gather of [`disc_smooth`] for frames whose radii are
+/// all below 1.5 px, evaluated directly: each of the three rows' chords
+/// covers the centre pixel (fully once its half-width passes ½) and a
+/// fraction of its two neighbours, so no prefix sums, tile statistics or
+/// plans are needed. The same kernel as the general gather (to f32
+/// rounding), at a fraction of its cost.
+fn gather_small(
+    sharp: &Image<f32>,
+    depth: &Image<f32>,
+    model: &BlurModel<'_>,
+    coc: &mut Image<f32>,
+    out: &mut Image<f32>,
+) {
+    let w = sharp.width;
+    let k_inf = model.coc_at_infinity_px as f32;
+    let z_f = model.focus_distance_m as f32;
+    let half_cap = model.half_cap_px as f32;
+    let width = w as f32;
+    let at = |y: usize| sharp.data.get(y * w..(y + 1) * w);
+    out.data
+        .par_chunks_mut(w)
+        .zip(coc.data.par_chunks_mut(w))
+        .zip(depth.data.par_chunks(w))
+        .enumerate()
+        .for_each_init(
+            || SmallRow::new(w),
+            |k, (y, ((o_row, c_row), z_row))| {
+                blurnav_core::simd::dispatch(
+                    #[inline(always)]
+                    || {
+                        let Some(mid) = at(y) else { return };
+                        for ((c, r), &z) in c_row.iter_mut().zip(k.radius.iter_mut()).zip(z_row) {
+                            *c = coc32(k_inf, z_f, z);
+                            *r = model.radius_map.map32(min32(0.5 * *c, half_cap));
+                        }
+                        let (up, down) = (y.checked_sub(1).and_then(at), at(y + 1));
+                        // Chord weights of the centre row (t = 0) and the rows
+                        // above and below (t = 1), and the chords' length inside
+                        // the image.
+                        let rows_off = (up.is_some() as u8 + down.is_some() as u8) as f32;
+                        for (x, &r) in k.radius.iter().enumerate() {
+                            let r2 = r * r;
+                            let (h0, h1) = (chord32(r2, 0.0), chord32(r2, 1.0));
+                            let cx = x as f32 + 0.5;
+                            let in0 = min32(cx + h0, width) - max32(cx - h0, 0.0);
+                            let in1 = min32(cx + h1, width) - max32(cx - h1, 0.0);
+                            k.weight[x] = in0 + rows_off * in1;
+                            k.core0[x] = min32(2.0 * h0, 1.0);
+                            k.side0[x] = max32(h0 - 0.5, 0.0);
+                            k.core1[x] = min32(2.0 * h1, 1.0);
+                            k.side1[x] = max32(h1 - 0.5, 0.0);
+                        }
+                        small_row_sum(mid, &k.core0, &k.side0, &mut k.sum, true);
+                        for row in [up, down].into_iter().flatten() {
+                            small_row_sum(row, &k.core1, &k.side1, &mut k.sum, false);
+                        }
+                        for (((o, &v), &r), (&s, &wt)) in o_row
+                            .iter_mut()
+                            .zip(mid)
+                            .zip(k.radius.iter())
+                            .zip(k.sum.iter().zip(k.weight.iter()))
+                        {
+                            // The disc of radius ½ is the pixel itself.
+                            *o = if r <= 0.5 || wt <= 0.0 { v } else { s / wt };
+                        }
+                    },
+                )
+            },
+        );
+}
+
+/// Per-row scratch of [`gather_small`].
+struct SmallRow {
+    radius: Vec<f32>,
+    weight: Vec<f32>,
+    sum: Vec<f32>,
+    core0: Vec<f32>,
+    side0: Vec<f32>,
+    core1: Vec<f32>,
+    side1: Vec<f32>,
+}
+
+impl SmallRow {
+    fn new(w: usize) -> Self {
+        let v = || vec![0.0f32; w];
+        Self {
+            radius: v(),
+            weight: v(),
+            sum: v(),
+            core0: v(),
+            side0: v(),
+            core1: v(),
+            side1: v(),
+        }
+    }
+}
+
+/// `sum[x] (=|+=) core[x]·row[x] + side[x]·(row[x − 1] + row[x + 1])`, zero
+/// outside the row: one row's chord integral for every pixel.
+#[inline(always)]
+fn small_row_sum(row: &[f32], core: &[f32], side: &[f32], sum: &mut [f32], first: bool) {
+    let w = row.len();
+    let term = |x: usize| {
+        let left = if x > 0 { row[x - 1] } else { 0.0 };
+        let right = row.get(x + 1).copied().unwrap_or(0.0);
+        core[x] * row[x] + side[x] * (left + right)
+    };
+    if w < 3 || core.len() != w || side.len() != w || sum.len() != w {
+        for x in 0..w.min(core.len()).min(side.len()).min(sum.len()) {
+            let t = term(x);
+            sum[x] = if first { t } else { sum[x] + t };
+        }
+        return;
+    }
+    let (t0, tl) = (term(0), term(w - 1));
+    let interior = sum[1..w - 1]
+        .iter_mut()
+        .zip(&core[1..w - 1])
+        .zip(&side[1..w - 1])
+        .zip(row.windows(3));
+    for (((s, &c), &e), win) in interior {
+        let t = c * win[1] + e * (win[0] + win[2]);
+        *s = if first { t } else { *s + t };
+    }
+    sum[0] = if first { t0 } else { sum[0] + t0 };
+    sum[w - 1] = if first { tl } else { sum[w - 1] + tl };
+}
+
+/// The general gather: tile plans, prefix rows, occlusion near depth edges.
+fn gather_general(
+    sharp: &Image<f32>,
+    depth: &Image<f32>,
+    model: &BlurModel<'_>,
+    s: &mut DofScratch,
+    coc: &mut Image<f32>,
+    out: &mut Image<f32>,
+) {
+    let (w, h) = (sharp.width, sharp.height);
+    crate::fit(&mut s.radius, w, h);
     // The largest radius any pixel can get fixes the padding, so it does
     // not depend on the frame.
     let cap = model.radius_map.map(model.half_cap_px);
@@ -296,57 +478,57 @@ pub(crate) fn gather(
         )
         .for_each(
             |((((((((rs, cs), zs), vs), acc), val), ia), (rmax, rmin)), (zmin, zmax))| {
-                // c(Z)/p = c(∞)/p · |Z − Z_f| / Z (the lens's `coc_px`, folded).
-                for (c, &z) in cs.iter_mut().zip(zs) {
-                    *c = if z.is_finite() {
-                        k_inf * (z - z_f).abs() / z
-                    } else {
-                        k_inf
-                    };
-                }
-                for (r, &c) in rs.iter_mut().zip(cs.iter()) {
-                    *r = model.radius_map.map32(min32(0.5 * c, half_cap));
-                }
-                for (a, &r) in ia.iter_mut().zip(rs.iter()) {
-                    *a = 1.0 / max32(std::f32::consts::PI * r * r, 1.0);
-                }
-                for ((row, acc), val) in vs
-                    .chunks(w)
-                    .zip(acc.chunks_mut(stride))
-                    .zip(val.chunks_mut(stride))
-                {
-                    acc[..=pad].fill(0.0);
-                    val[..pad].fill(0.0);
-                    val[pad..pad + w].copy_from_slice(row);
-                    val[pad + w..].fill(0.0);
-                    let mut sum = 0.0f32;
-                    for (a, &v) in acc[pad + 1..=pad + w].iter_mut().zip(row) {
-                        sum += v;
-                        *a = sum;
-                    }
-                    acc[pad + w + 1..].fill(sum);
-                }
-                rmax.fill(0.5);
-                rmin.fill(f32::MAX);
-                zmin.fill(f32::INFINITY);
-                zmax.fill(0.0);
-                for (row, zrow) in rs.chunks(w).zip(zs.chunks(w)) {
-                    let tiles = rmax
-                        .iter_mut()
-                        .zip(rmin.iter_mut())
-                        .zip(zmin.iter_mut().zip(zmax.iter_mut()))
-                        .zip(row.chunks(TILE).zip(zrow.chunks(TILE)));
-                    for (((hi_t, lo_t), (zlo, zhi)), (chunk, zchunk)) in tiles {
-                        for &r in chunk {
-                            *hi_t = max32(*hi_t, r);
-                            *lo_t = min32(*lo_t, r);
+                blurnav_core::simd::dispatch(
+                    #[inline(always)]
+                    || {
+                        for (c, &z) in cs.iter_mut().zip(zs) {
+                            *c = coc32(k_inf, z_f, z);
                         }
-                        for &z in zchunk {
-                            *zlo = min32(*zlo, z);
-                            *zhi = max32(*zhi, z);
+                        for (r, &c) in rs.iter_mut().zip(cs.iter()) {
+                            *r = model.radius_map.map32(min32(0.5 * c, half_cap));
                         }
-                    }
-                }
+                        for (a, &r) in ia.iter_mut().zip(rs.iter()) {
+                            *a = 1.0 / max32(std::f32::consts::PI * r * r, 1.0);
+                        }
+                        for ((row, acc), val) in vs
+                            .chunks(w)
+                            .zip(acc.chunks_mut(stride))
+                            .zip(val.chunks_mut(stride))
+                        {
+                            acc[..=pad].fill(0.0);
+                            val[..pad].fill(0.0);
+                            val[pad..pad + w].copy_from_slice(row);
+                            val[pad + w..].fill(0.0);
+                            let mut sum = 0.0f32;
+                            for (a, &v) in acc[pad + 1..=pad + w].iter_mut().zip(row) {
+                                sum += v;
+                                *a = sum;
+                            }
+                            acc[pad + w + 1..].fill(sum);
+                        }
+                        rmax.fill(0.5);
+                        rmin.fill(f32::MAX);
+                        zmin.fill(f32::INFINITY);
+                        zmax.fill(0.0);
+                        for (row, zrow) in rs.chunks(w).zip(zs.chunks(w)) {
+                            let tiles = rmax
+                                .iter_mut()
+                                .zip(rmin.iter_mut())
+                                .zip(zmin.iter_mut().zip(zmax.iter_mut()))
+                                .zip(row.chunks(TILE).zip(zrow.chunks(TILE)));
+                            for (((hi_t, lo_t), (zlo, zhi)), (chunk, zchunk)) in tiles {
+                                for &r in chunk {
+                                    *hi_t = max32(*hi_t, r);
+                                    *lo_t = min32(*lo_t, r);
+                                }
+                                for &z in zchunk {
+                                    *zlo = min32(*zlo, z);
+                                    *zhi = max32(*zhi, z);
+                                }
+                            }
+                        }
+                    },
+                )
             },
         );
     let global_max = s.tile_rmax.iter().copied().fold(0.5f32, f32::max);
@@ -429,65 +611,80 @@ pub(crate) fn gather(
         .zip(radius.data.par_chunks(w))
         .enumerate()
         .for_each(|(y, ((out_row, sharp_row), radius_row))| {
-            let plan_row = &plan[(y / TILE) * tx..(y / TILE + 1) * tx];
-            // Whole tiles (TILE = G pixels of the row) share a plan.
-            let tile = |o: &mut [f32], v: &[f32], r: &[f32], reach: f32, plan: Plan, x0: usize| {
-                if plan == Plan::Copy {
-                    o.copy_from_slice(v);
-                } else if plan == Plan::Occlusion {
-                    for (l, o) in o.iter_mut().enumerate() {
-                        *o = disc_occlusion(sharp, depth, radius, inv_area, dist, reach, x0 + l, y);
-                    }
-                } else if r.iter().all(|&r| r <= 0.5) {
-                    // The disc of radius ½ is the pixel itself.
-                    o.copy_from_slice(v);
-                } else if let (Ok(o), Ok(r)) =
-                    (<&mut [f32; G]>::try_from(&mut *o), <&[f32; G]>::try_from(r))
-                {
-                    disc_smooth_group(&rows, r, x0, y, o);
-                    keep_sharp(o, r, v);
-                } else {
-                    // The image's last, partial tile.
-                    for (l, ((o, &r), &v)) in o.iter_mut().zip(r).zip(v).enumerate() {
-                        *o = if r <= 0.5 {
-                            v
-                        } else {
-                            disc_smooth(&rows, r, x0 + l, y)
+            blurnav_core::simd::dispatch(
+                #[inline(always)]
+                || {
+                    let plan_row = &plan[(y / TILE) * tx..(y / TILE + 1) * tx];
+                    // Whole tiles (TILE = G pixels of the row) share a plan.
+                    let tile =
+                        |o: &mut [f32], v: &[f32], r: &[f32], reach: f32, plan: Plan, x0: usize| {
+                            if plan == Plan::Copy {
+                                o.copy_from_slice(v);
+                            } else if plan == Plan::Occlusion {
+                                for (l, o) in o.iter_mut().enumerate() {
+                                    *o = disc_occlusion(
+                                        sharp,
+                                        depth,
+                                        radius,
+                                        inv_area,
+                                        dist,
+                                        reach,
+                                        x0 + l,
+                                        y,
+                                    );
+                                }
+                            } else if r.iter().all(|&r| r <= 0.5) {
+                                // The disc of radius ½ is the pixel itself.
+                                o.copy_from_slice(v);
+                            } else if let (Ok(o), Ok(r)) =
+                                (<&mut [f32; G]>::try_from(&mut *o), <&[f32; G]>::try_from(r))
+                            {
+                                disc_smooth_group(&rows, r, x0, y, o);
+                                keep_sharp(o, r, v);
+                            } else {
+                                // The image's last, partial tile.
+                                for (l, ((o, &r), &v)) in o.iter_mut().zip(r).zip(v).enumerate() {
+                                    *o = if r <= 0.5 {
+                                        v
+                                    } else {
+                                        disc_smooth(&rows, r, x0 + l, y)
+                                    };
+                                }
+                            }
                         };
+                    // RUN smooth tiles side by side take one group of RUN·G lanes:
+                    // the per-row chord set-up and loop control are shared (the
+                    // lanes' arithmetic, hence the bits, are the same as per tile).
+                    let runs = out_row
+                        .chunks_mut(RUN * G)
+                        .zip(sharp_row.chunks(RUN * G))
+                        .zip(radius_row.chunks(RUN * G))
+                        .zip(plan_row.chunks(RUN));
+                    for (g, (((o, v), r), plans)) in runs.enumerate() {
+                        let x0 = g * RUN * G;
+                        if let (Ok(o_run), Ok(r_run)) = (
+                            <&mut [f32; RUN * G]>::try_from(&mut *o),
+                            <&[f32; RUN * G]>::try_from(r),
+                        ) && plans.iter().all(|&(_, plan)| plan == Plan::Smooth)
+                            && r_run.iter().any(|&r| r > 0.5)
+                        {
+                            disc_smooth_group(&rows, r_run, x0, y, o_run);
+                            keep_sharp(o_run, r_run, v);
+                            continue;
+                        }
+                        for (k, ((o, v), r)) in o
+                            .chunks_mut(G)
+                            .zip(v.chunks(G))
+                            .zip(r.chunks(G))
+                            .enumerate()
+                        {
+                            if let Some(&(reach, plan)) = plans.get(k) {
+                                tile(o, v, r, reach, plan, x0 + k * G);
+                            }
+                        }
                     }
-                }
-            };
-            // RUN smooth tiles side by side take one group of RUN·G lanes:
-            // the per-row chord set-up and loop control are shared (the
-            // lanes' arithmetic, hence the bits, are the same as per tile).
-            let runs = out_row
-                .chunks_mut(RUN * G)
-                .zip(sharp_row.chunks(RUN * G))
-                .zip(radius_row.chunks(RUN * G))
-                .zip(plan_row.chunks(RUN));
-            for (g, (((o, v), r), plans)) in runs.enumerate() {
-                let x0 = g * RUN * G;
-                if let (Ok(o_run), Ok(r_run)) = (
-                    <&mut [f32; RUN * G]>::try_from(&mut *o),
-                    <&[f32; RUN * G]>::try_from(r),
-                ) && plans.iter().all(|&(_, plan)| plan == Plan::Smooth)
-                    && r_run.iter().any(|&r| r > 0.5)
-                {
-                    disc_smooth_group(&rows, r_run, x0, y, o_run);
-                    keep_sharp(o_run, r_run, v);
-                    continue;
-                }
-                for (k, ((o, v), r)) in o
-                    .chunks_mut(G)
-                    .zip(v.chunks(G))
-                    .zip(r.chunks(G))
-                    .enumerate()
-                {
-                    if let Some(&(reach, plan)) = plans.get(k) {
-                        tile(o, v, r, reach, plan, x0 + k * G);
-                    }
-                }
-            }
+                },
+            )
         });
 }
 
@@ -597,7 +794,7 @@ fn disc_smooth(p: &PrefixRows<'_>, r: f32, x: usize, y: usize) -> f32 {
 /// ends share their whole-pixel offset (the usual case: the radius varies
 /// slowly) the prefix entries of all lanes are contiguous and the lanes
 /// vectorise; otherwise that row falls back to lane-by-lane loads.
-#[inline]
+#[inline(always)]
 fn disc_smooth_group<const N: usize>(
     p: &PrefixRows<'_>,
     r: &[f32; N],
@@ -699,7 +896,7 @@ pub(crate) fn min32(a: f32, b: f32) -> f32 {
 }
 
 /// Occlusion-aware scatter-as-gather over the window of radius `reach`.
-#[inline]
+#[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn disc_occlusion(
     sharp: &Image<f32>,
@@ -849,4 +1046,86 @@ fn tap(d: f32, c: f32, z: f32, r: f32, ia: f32, rp: f32, zlim: f32, zfar: f32) -
     let ws = if !front && !behind { own } else { 0.0 };
     let wb = if behind { within_p } else { 0.0 };
     [wf, wf * c, ws, ws * c, wb, wb * c, within_p]
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    /// A textured 61×37 frame (odd sizes: partial tiles) whose depth sweeps
+    /// from 0.9 to 40 m, through a lens with `c(∞) = k_inf` px.
+    fn frame(k_inf: f64) -> (Image<f32>, Image<f32>, RadiusMap, f64) {
+        let (w, h) = (61, 37);
+        let mut sharp = Image::new(w, h, 0.0f32);
+        let mut depth = Image::new(w, h, 0.0f32);
+        for y in 0..h {
+            for x in 0..w {
+                let i = y * w + x;
+                // Deterministic pseudo-random texture in [0.05, 1.05).
+                let hash = (i as u32).wrapping_mul(2_654_435_761) >> 8;
+                sharp.data[i] = 0.05 + (hash % 1000) as f32 / 1000.0;
+                depth.data[i] = 0.9 + 39.1 * (x + y * 3) as f32 / (w + 3 * h) as f32;
+            }
+        }
+        (sharp, depth, RadiusMap::new(16.0), k_inf)
+    }
+
+    fn model(map: &RadiusMap, k_inf: f64) -> BlurModel<'_> {
+        BlurModel {
+            coc_at_infinity_px: k_inf,
+            focus_distance_m: 1.5,
+            half_cap_px: 16.0,
+            radius_map: map,
+            tolerance_px: 0.5,
+        }
+    }
+
+    /// The direct small-blur gather equals the general prefix-sum gather
+    /// (to f32 rounding of the prefix sums) and writes the same CoC map.
+    #[test]
+    fn small_gather_matches_the_general_gather() {
+        // 0.68 px: f/22 at the default lens; 1.2 px: radii up to ~0.8.
+        for k_inf in [0.68, 1.2] {
+            let (sharp, depth, map, k) = frame(k_inf);
+            let m = model(&map, k);
+            assert!(small_blur_everywhere(&depth, &m), "c(∞) = {k_inf}");
+            let (mut coc_a, mut out_a) = (Image::default(), Image::default());
+            let (mut coc_b, mut out_b) = (Image::default(), Image::default());
+            crate::fit(&mut out_a, sharp.width, sharp.height);
+            crate::fit(&mut coc_a, sharp.width, sharp.height);
+            gather_small(&sharp, &depth, &m, &mut coc_a, &mut out_a);
+            let mut scratch = DofScratch::default();
+            gather(&sharp, &depth, &m, &mut scratch, &mut coc_b, &mut out_b);
+            assert_eq!(coc_a, coc_b);
+            crate::fit(&mut out_b, sharp.width, sharp.height);
+            gather_general(&sharp, &depth, &m, &mut scratch, &mut coc_b, &mut out_b);
+            let mut blurred = 0;
+            for (i, (a, b)) in out_a.data.iter().zip(&out_b.data).enumerate() {
+                assert!(
+                    (a - b).abs() <= 2e-5 * b.abs().max(1.0),
+                    "pixel {i}: {a} vs {b}"
+                );
+                blurred += usize::from((a - sharp.data[i]).abs() > 1e-3);
+            }
+            // The kernel really blurs (this is not the copy path).
+            assert!(blurred > out_a.data.len() / 2, "{blurred} blurred pixels");
+        }
+    }
+
+    /// Frames with more than ~1 px of blur take the general gather.
+    #[test]
+    fn large_blur_takes_the_general_gather() {
+        for k_inf in [2.5, 9.29] {
+            let (_, depth, map, k) = frame(k_inf);
+            assert!(
+                !small_blur_everywhere(&depth, &model(&map, k)),
+                "c(∞) = {k_inf}"
+            );
+        }
+        // A near depth at f/22 makes a large CoC too: 0.1 m → c = 9.5 px.
+        let (_, mut depth, map, _) = frame(0.68);
+        depth.data[5] = 0.1;
+        assert!(!small_blur_everywhere(&depth, &model(&map, 0.68)));
+    }
 }

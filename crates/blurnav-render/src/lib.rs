@@ -18,6 +18,13 @@
 //! gives bit-identical frames and a slowly moving one changes smoothly:
 //! shimmer would become false events downstream.
 //!
+//! Where only depth is wanted (a ground-truth depth map), [`Renderer::render_depth`]
+//! gives the same depth bits without shading or blur, ~6× cheaper. At f/22
+//! every CoC is sub-pixel and the gather reads three rows per pixel
+//! directly instead of building prefix sums and tile plans. The gather's
+//! lane-parallel loops run compiled for AVX2 where the CPU has it
+//! (`blurnav_core::simd::dispatch`; same bits either way).
+//!
 //! **Luminance scale**: linear, relative radiance: a white (albedo 1)
 //! Lambertian surface lit by the default sky and sun head-on reads 1.0;
 //! the default scene spans roughly 0.05–0.6.
@@ -223,17 +230,7 @@ impl Renderer {
         if out.depth_m.width != w || out.depth_m.height != h || out.depth_m.len() != w * h {
             out.depth_m.reset(w, h, 0.0);
         }
-        let (right, down, forward) = pose.camera_axes();
-        let [cx, cy] = self.lens.principal_point();
-        let view = View {
-            o: pose.position_m,
-            right,
-            down,
-            forward,
-            fp: self.lens.focal_length_px(),
-            cx,
-            cy,
-        };
+        let view = self.view(pose);
         let level = pose.is_level();
         match self.config.dof {
             DofMode::Pinhole => {
@@ -284,6 +281,91 @@ impl Renderer {
         Ok(())
     }
 
+    /// Only the z-depth (metres) of `scene` from `pose` into `depth_m`
+    /// (resized to the lens's resolution if needed): the same bits as
+    /// [`Self::render`]'s `Frame::depth_m` in every mode, at a fraction of
+    /// the cost (no shading, no texture lookups, no depth of field). For
+    /// consumers that read depth alone, such as a ground-truth depth map.
+    pub fn render_depth(
+        &mut self,
+        scene: &Scene,
+        pose: &CameraPose,
+        depth_m: &mut Image<f32>,
+    ) -> Result<(), RenderError> {
+        self.prepare(scene)?;
+        check_pose(scene, pose)?;
+        self.geom.rebuild(scene, &self.textures.textures);
+        let (w, h) = (self.lens.width_px as usize, self.lens.height_px as usize);
+        fit(depth_m, w, h);
+        let view = self.view(pose);
+        if pose.is_level() {
+            // The pixel-centre columns and rows: what `primary_level` casts
+            // for depth (n odd: its middle sample is the centre).
+            let textures = &self.textures.textures[..];
+            let bias = self.config.texture_lod_bias;
+            let ddu = view.right * (1.0 / view.fp);
+            let ddv = view.down * (1.0 / view.fp);
+            let dirs = (0..w).map(|x| view.dir(x as f64 + 0.5, view.cy));
+            self.columns
+                .build(&self.geom, textures, view.o, dirs, (ddu, ddv, bias));
+            let lv = level_view(&view, 1, bias);
+            let planes = Planes::new(&self.geom, textures, view.o);
+            let columns = &self.columns;
+            let bands = h.div_ceil(BAND_ROWS);
+            if self.bands.len() < bands {
+                self.bands.resize(bands, BandScratch::default());
+            }
+            depth_m
+                .data
+                .par_chunks_mut(BAND_ROWS * w)
+                .zip(self.bands.par_iter_mut())
+                .enumerate()
+                .for_each(|(band, (drows, scratch))| {
+                    for (r, drow) in drows.chunks_mut(w).enumerate() {
+                        let y = band * BAND_ROWS + r;
+                        let b = ((y as f64 + 0.5 - view.cy) / view.fp) as f32;
+                        columns.row(
+                            0..w,
+                            b,
+                            &lv,
+                            &planes,
+                            textures,
+                            &mut scratch.row,
+                            drow,
+                            None,
+                        );
+                    }
+                });
+        } else {
+            let geom = &self.geom;
+            depth_m
+                .data
+                .par_chunks_mut(w)
+                .enumerate()
+                .for_each(|(y, drow)| {
+                    for (x, d) in drow.iter_mut().enumerate() {
+                        *d = centre_depth(geom, &view, x, y) as f32;
+                    }
+                });
+        }
+        Ok(())
+    }
+
+    /// Camera basis and intrinsics of `pose` through this lens.
+    fn view(&self, pose: &CameraPose) -> View {
+        let (right, down, forward) = pose.camera_axes();
+        let [cx, cy] = self.lens.principal_point();
+        View {
+            o: pose.position_m,
+            right,
+            down,
+            forward,
+            fp: self.lens.focal_length_px(),
+            cx,
+            cy,
+        }
+    }
+
     /// Pinhole render with an `n × n` regular sub-pixel grid; depth from
     /// the pixel-centre ray.
     fn primary(&mut self, view: &View, level: bool, lum: &mut Image<f32>, depth: &mut Image<f32>) {
@@ -315,15 +397,7 @@ impl Renderer {
         let dirs = sample_u.chain(centre_u).map(|u| view.dir(u, view.cy));
         self.columns
             .build(&self.geom, textures, view.o, dirs, (ddu, ddv, bias));
-        let lv = LevelView {
-            ox: view.o.x as f32,
-            oy: view.o.y as f32,
-            oz: view.o.z as f32,
-            du_x: ddu.x as f32,
-            du_y: ddu.y as f32,
-            step: (inv_n / view.fp) as f32,
-            bias: bias as f32,
-        };
+        let lv = level_view(view, n, bias);
         let planes = Planes::new(&self.geom, textures, view.o);
         let bands = h.div_ceil(BAND_ROWS);
         if self.bands.len() < bands {
@@ -427,11 +501,7 @@ impl Renderer {
                         }
                     }
                     lrow[x] = acc / (n * n) as f32;
-                    let t = centre_t.unwrap_or_else(|| {
-                        let d = view.dir(x as f64 + 0.5, y as f64 + 0.5);
-                        let (tv, sv) = geom.cast_vertical(view.o, d);
-                        geom.resolve(view.o, d, tv, sv).0
-                    });
+                    let t = centre_t.unwrap_or_else(|| centre_depth(geom, view, x, y));
                     drow[x] = t as f32;
                 }
             });
@@ -501,6 +571,29 @@ impl Renderer {
 /// Size `img` to `width × height`, keeping its (stale) contents when the
 /// size already fits: for buffers whose every pixel is then overwritten
 /// (a full reset was a visible memset per buffer per frame).
+/// The f32 frame constants of a level view sampled `n` times per pixel
+/// along each axis.
+fn level_view(view: &View, n: usize, bias: f64) -> LevelView {
+    let inv_n = 1.0 / n as f64;
+    let ddu = view.right * (inv_n / view.fp);
+    LevelView {
+        ox: view.o.x as f32,
+        oy: view.o.y as f32,
+        oz: view.o.z as f32,
+        du_x: ddu.x as f32,
+        du_y: ddu.y as f32,
+        step: (inv_n / view.fp) as f32,
+        bias: bias as f32,
+    }
+}
+
+/// z-depth of the ray through the centre of pixel `(x, y)` (general path).
+fn centre_depth(geom: &SceneGeom, view: &View, x: usize, y: usize) -> f64 {
+    let d = view.dir(x as f64 + 0.5, y as f64 + 0.5);
+    let (tv, sv) = geom.cast_vertical(view.o, d);
+    geom.resolve(view.o, d, tv, sv).0
+}
+
 pub(crate) fn fit(img: &mut Image<f32>, width: usize, height: usize) {
     if img.width != width || img.height != height || img.data.len() != width * height {
         img.reset(width, height, 0.0);

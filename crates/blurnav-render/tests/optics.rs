@@ -114,6 +114,10 @@ fn fast_matches_exact_on_the_default_scene() {
                 &local_variance(&exact.luminance, 32, 8),
                 &local_variance(&fast.luminance, 32, 8),
             );
+            eprintln!(
+                "N={n}: mean |fast − exact| {:.3} % of the mean, local-variance r {r:.4}",
+                100.0 * mad / mean
+            );
             assert!(
                 r >= 0.95,
                 "N={n} {pose:?}: local-variance correlation {r:.3}"
