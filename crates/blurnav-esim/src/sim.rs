@@ -1418,6 +1418,28 @@ impl EventSimulator {
         t_us: i64,
         out: &mut EventBuffer,
     ) -> Result<(), EsimError> {
+        let step = self.step_pixels(luminance, t_us)?;
+        self.merge(&step, out);
+        Ok(())
+    }
+
+    /// [`Self::advance`] without collecting the events: every pixel's state
+    /// (references, refractory times, low-pass, noise streams) and the
+    /// [`Self::counts`] move exactly as there, but the events are not
+    /// sorted or written. For stretches whose events nobody reads, such as
+    /// the gap between two closed-loop windows (sorting the events of a
+    /// long interval costs more than finding them).
+    pub fn advance_discarding(
+        &mut self,
+        luminance: &Image<f32>,
+        t_us: i64,
+    ) -> Result<(), EsimError> {
+        self.step_pixels(luminance, t_us).map(|_| ())
+    }
+
+    /// Validate the sample and run every band's pixels from the previous
+    /// sample to `t_us`; the events wait in the bands for [`Self::merge`].
+    fn step_pixels(&mut self, luminance: &Image<f32>, t_us: i64) -> Result<Step, EsimError> {
         let t0 = self.t_prev_us.ok_or(EsimError::NotReset)?;
         self.check_frame(luminance)?;
         if t_us <= t0 {
@@ -1456,8 +1478,7 @@ impl EventSimulator {
         for b in &self.bands {
             self.totals.add(&b.counts);
         }
-        self.merge(&step, out);
-        Ok(())
+        Ok(step)
     }
 
     /// Stable sort of the bands' events by time offset into `out`: a

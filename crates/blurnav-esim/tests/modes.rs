@@ -378,3 +378,58 @@ fn simd_path_matches_scalar_path() {
         fast.len()
     );
 }
+
+/// `advance_discarding` moves every pixel exactly as `advance` does: after a
+/// discarded stretch the next window's events and the event counts are the
+/// same as after an advance whose events were thrown away, with noise,
+/// refractory period and low-pass on or off, on the histogram and the
+/// sorting merge (a short and a long discarded interval).
+#[test]
+fn discarding_advance_leaves_the_same_state() {
+    let (w, h) = (80, 70);
+    let mut full = EsimConfig {
+        refractory_period_us: 150,
+        lowpass_cutoff_hz: 300.0,
+        ..EsimConfig::default()
+    };
+    full.noise.shot_rate_hz = 20.0;
+    full.noise.leak_rate_hz = 5.0;
+    full.noise.hot_pixel_fraction = 0.01;
+    for cfg in [EsimConfig::default(), full] {
+        for gap_us in [1_000i64, 49_000] {
+            let run = |discard: bool| {
+                let mut sim = EventSimulator::new(w, h, &cfg, 9).unwrap();
+                let mut frame = Image::default();
+                translating_texture(w, h, 0.0, 0.0, 4, &mut frame);
+                sim.reset(&frame, 0).unwrap();
+                let (mut thrown, mut window) = (EventBuffer::new(), EventBuffer::new());
+                let mut t = 0;
+                for k in 1..=4 {
+                    t += gap_us;
+                    translating_texture(w, h, 1.7 * k as f64, 0.4 * k as f64, 4, &mut frame);
+                    if discard {
+                        sim.advance_discarding(&frame, t).unwrap();
+                    } else {
+                        sim.advance(&frame, t, &mut thrown).unwrap();
+                    }
+                    t += 1000;
+                    translating_texture(w, h, 1.7 * k as f64 + 0.9, 0.4 * k as f64, 4, &mut frame);
+                    sim.advance(&frame, t, &mut window).unwrap();
+                }
+                (window, sim.counts(), thrown.len())
+            };
+            let (kept, discarded) = (run(false), run(true));
+            assert!(
+                kept.2 > 1000,
+                "the discarded stretches had events: {}",
+                kept.2
+            );
+            assert!(kept.0.len() > 500, "{} window events", kept.0.len());
+            assert!(
+                kept.0 == discarded.0,
+                "gap {gap_us} µs: window events differ"
+            );
+            assert_eq!(kept.1, discarded.1, "gap {gap_us} µs: counts differ");
+        }
+    }
+}

@@ -225,8 +225,6 @@ pub struct EventSource {
     perception: Perception,
     frame: Frame,
     events: EventBuffer,
-    /// Events of the coarse step between windows (carry mode), discarded.
-    between_windows: EventBuffer,
     subsamples: u32,
     window_start: WindowStart,
     /// False until the emulator has seen its first frame.
@@ -253,7 +251,6 @@ impl EventSource {
             perception,
             frame: Frame::new(w, h),
             events: EventBuffer::new(),
-            between_windows: EventBuffer::new(),
             subsamples: config.trial.sensor_subsamples,
             window_start: config.trial.window_start,
             emulator_started: false,
@@ -293,12 +290,7 @@ impl MapSource for EventSource {
                         // One coarse step across the gap: the references
                         // move by whole thresholds as on a real pixel;
                         // those events belong to no window.
-                        self.between_windows.clear();
-                        self.esim.advance(
-                            &self.frame.luminance,
-                            t_us,
-                            &mut self.between_windows,
-                        )?;
+                        self.esim.advance_discarding(&self.frame.luminance, t_us)?;
                     }
                     WindowStart::Carry => {
                         self.esim.reset(&self.frame.luminance, t_us)?;

@@ -322,18 +322,25 @@ fn thread_cpu_s() -> Option<f64> {
     Some(ns * 1e-9)
 }
 
-/// Best of 3 runs: (wall-clock Mev/s, on-CPU Mev/s).
+/// Best of 3 samples: (wall-clock Mev/s, on-CPU Mev/s). Each sample repeats
+/// `f` for at least ~0.5 s: this thread's on-CPU time advances in scheduler
+/// ticks on the benchmark machine (4 ms steps), so one ~90 ms AEDAT4 run
+/// could only read 105, 109.5, 114.7 or 120 Mev/s, a 4–5 % quantization.
 fn best_mev_s(events: usize, mut f: impl FnMut() -> usize) -> (f64, Option<f64>) {
+    let t = Instant::now();
+    assert_eq!(black_box(f()), events);
+    let reps = (0.5 / t.elapsed().as_secs_f64()).ceil().clamp(1.0, 100.0) as usize;
     let (mut wall, mut cpu) = (f64::INFINITY, f64::INFINITY);
     for _ in 0..3 {
         let c0 = thread_cpu_s();
         let t = Instant::now();
-        let n = black_box(f());
-        let w = t.elapsed().as_secs_f64();
-        assert_eq!(n, events);
+        for _ in 0..reps {
+            assert_eq!(black_box(f()), events);
+        }
+        let w = t.elapsed().as_secs_f64() / reps as f64;
         wall = wall.min(w);
         if let (Some(c0), Some(c1)) = (c0, thread_cpu_s()) {
-            cpu = cpu.min(c1 - c0);
+            cpu = cpu.min((c1 - c0) / reps as f64);
         }
     }
     let mev = |s: f64| events as f64 / s / 1e6;
@@ -348,7 +355,7 @@ fn load_average() -> String {
 
 fn main() {
     println!(
-        "decode throughput, single thread, best of 3 (file bytes in memory); \
+        "decode throughput, single thread, best of 3 samples of >= 0.5 s (file bytes in memory); \
          load average {} on {} CPUs",
         load_average(),
         std::thread::available_parallelism().map_or(0, |n| n.get())

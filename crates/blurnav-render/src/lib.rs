@@ -18,10 +18,11 @@
 //! gives bit-identical frames and a slowly moving one changes smoothly:
 //! shimmer would become false events downstream.
 //!
-//! Where only depth is wanted (a ground-truth depth map), [`Renderer::render_depth`]
-//! gives the same depth bits without shading or blur, ~6× cheaper. At f/22
-//! every CoC is sub-pixel and the gather reads three rows per pixel
-//! directly instead of building prefix sums and tile plans. The gather's
+//! Where only depth is wanted (a ground-truth depth map),
+//! [`Renderer::render_depth`] gives the same depth bits without shading or
+//! blur, ~7× cheaper than a pinhole render. At f/22 every CoC is sub-pixel
+//! and the gather reads three rows per pixel directly instead of building
+//! prefix sums and tile plans. The gather's
 //! lane-parallel loops run compiled for AVX2 where the CPU has it
 //! (`blurnav_core::simd::dispatch`; same bits either way).
 //!

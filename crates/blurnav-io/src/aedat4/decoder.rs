@@ -274,23 +274,24 @@ impl Aedat4Decoder {
         // DV's 16-byte records: t i64, x i16, y i16, polarity u8, padding.
         // `extend` over exact-size iterators of fixed-size arrays: one
         // reservation per column and loops without bounds or capacity
-        // checks (nor the zero-fill of a resize); the sign bits of x and y
-        // are OR-ed up on the way and checked once after.
+        // checks (nor the zero-fill of a resize). The sign bits of x and y
+        // are checked after, OR-ing the new column entries: a plain
+        // reduction vectorizes, where OR-ing inside the x loop made that
+        // loop the slowest of the four (split 7 % faster without).
         let (recs, _) = self.inflater.plain[r.start..end].as_chunks::<16>();
         let len = out.len();
-        let mut sign = 0u8;
         out.t_us.extend(
             recs.iter()
                 .map(|e| i64::from_le_bytes([e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7]])),
         );
-        out.x.extend(recs.iter().map(|e| {
-            sign |= e[9] | e[11];
-            u16::from_le_bytes([e[8], e[9]])
-        }));
+        out.x
+            .extend(recs.iter().map(|e| u16::from_le_bytes([e[8], e[9]])));
         out.y
             .extend(recs.iter().map(|e| u16::from_le_bytes([e[10], e[11]])));
         out.on.extend(recs.iter().map(|e| e[12] != 0));
-        if sign & 0x80 != 0
+        let or = |col: &[u16]| col.iter().fold(0u16, |a, &v| a | v);
+        let sign = or(&out.x[len..]) | or(&out.y[len..]);
+        if sign & 0x8000 != 0
             && let Some(e) = recs.iter().find(|e| e[9] & 0x80 != 0 || e[11] & 0x80 != 0)
         {
             let t = i64::from_le_bytes([e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7]]);
