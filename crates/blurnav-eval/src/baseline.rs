@@ -49,6 +49,15 @@ impl FrameMethod {
         Ok(started.elapsed().as_secs_f64() * 1e6)
     }
 
+    /// Render only the depth at `pose` (no shading, no depth of field);
+    /// returns the wall-clock time, µs.
+    fn render_depth(&mut self, scene: &Scene, pose: &CameraPose) -> Result<f64, EvalError> {
+        let started = Instant::now();
+        self.renderer
+            .render_depth(scene, pose, &mut self.frame.depth_m)?;
+        Ok(started.elapsed().as_secs_f64() * 1e6)
+    }
+
     /// The shared policy on the current mask, as this step's observation
     /// (`started`: when the map step began; `pixels`: pixels it read).
     fn observation(
@@ -112,11 +121,7 @@ impl MapSource for GtDepthSource {
         goal_bearing_rad: (f64, f64),
     ) -> Result<Observation, EvalError> {
         let c = &mut self.common;
-        // Only the depth is read: no shading, no depth of field.
-        let render_started = Instant::now();
-        c.renderer
-            .render_depth(scene, &motion.pose, &mut c.frame.depth_m)?;
-        let render_us = render_started.elapsed().as_secs_f64() * 1e6;
+        let render_us = c.render_depth(scene, &motion.pose)?;
         let started = Instant::now();
         self.obstacles.compute(&c.frame.depth_m, &mut c.mask)?;
         let pixels = c.frame.depth_m.data.len();

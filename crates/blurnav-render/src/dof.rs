@@ -164,6 +164,15 @@ pub(crate) struct BlurModel<'a> {
     pub tolerance_px: f32,
 }
 
+impl BlurModel<'_> {
+    /// Gather radius (≥ ½) of a pixel whose CoC diameter is `coc_px`.
+    #[inline(always)]
+    fn gather_radius32(&self, coc_px: f32) -> f32 {
+        self.radius_map
+            .map32(min32(0.5 * coc_px, self.half_cap_px as f32))
+    }
+}
+
 /// Scratch reused from frame to frame.
 #[derive(Debug, Default)]
 pub(crate) struct DofScratch {
@@ -185,6 +194,8 @@ pub(crate) struct DofScratch {
     /// Per tile: window radius of the gather, and how to gather.
     tile_plan: Vec<(f32, Plan)>,
     dist: DistTable,
+    /// Per row band of [`gather_small`].
+    small: Vec<SmallRow>,
 }
 
 /// `√(dx² + dy²)` for the occlusion gather's taps, `|dx|, |dy| ≤ half`
@@ -255,7 +266,7 @@ pub(crate) fn gather(
         return;
     }
     if small_blur_everywhere(depth, model) {
-        gather_small(sharp, depth, model, coc, out);
+        gather_small(sharp, depth, model, s, coc, out);
     } else {
         gather_general(sharp, depth, model, s, coc, out);
     }
@@ -291,12 +302,14 @@ fn small_blur_everywhere(depth: &Image<f32>, model: &BlurModel<'_>) -> bool {
     }
     let k_inf = model.coc_at_infinity_px as f32;
     let cmax = max32(coc32(k_inf, model.focus_distance_m as f32, zmin), k_inf);
-    let rmax = model
-        .radius_map
-        .map32(min32(0.5 * cmax, model.half_cap_px as f32));
+    let rmax = model.gather_radius32(cmax);
     // (The margin covers f32 rounding of the per-pixel CoC near `zmin`.)
     rmax + 0.01 < 1.5 && rmax + 0.01 <= 0.5 + model.tolerance_px
 }
+
+/// Image rows per parallel task of [`gather_small`] (each band owns its
+/// scratch row in [`DofScratch`], so the gather allocates nothing).
+const SMALL_BAND_ROWS: usize = 16;
 
 /// The smooth disc gather of [`disc_smooth`] for frames whose radii are
 /// all below 1.5 px, evaluated directly: each of the three rows' chords
@@ -308,35 +321,41 @@ fn gather_small(
     sharp: &Image<f32>,
     depth: &Image<f32>,
     model: &BlurModel<'_>,
+    s: &mut DofScratch,
     coc: &mut Image<f32>,
     out: &mut Image<f32>,
 ) {
-    let w = sharp.width;
+    let (w, h) = (sharp.width, sharp.height);
     let k_inf = model.coc_at_infinity_px as f32;
     let z_f = model.focus_distance_m as f32;
-    let half_cap = model.half_cap_px as f32;
     let width = w as f32;
     let at = |y: usize| sharp.data.get(y * w..(y + 1) * w);
+    s.small
+        .resize_with(h.div_ceil(SMALL_BAND_ROWS), SmallRow::default);
+    let band = SMALL_BAND_ROWS * w;
     out.data
-        .par_chunks_mut(w)
-        .zip(coc.data.par_chunks_mut(w))
-        .zip(depth.data.par_chunks(w))
+        .par_chunks_mut(band)
+        .zip(coc.data.par_chunks_mut(band))
+        .zip(depth.data.par_chunks(band))
+        .zip(s.small.par_iter_mut())
         .enumerate()
-        .for_each_init(
-            || SmallRow::new(w),
-            |k, (y, ((o_row, c_row), z_row))| {
-                blurnav_core::simd::dispatch(
-                    #[inline(always)]
-                    || {
+        .for_each(|(b, (((o_rows, c_rows), z_rows), k))| {
+            blurnav_core::simd::dispatch(
+                #[inline(always)]
+                || {
+                    k.fit(w);
+                    let rows = o_rows.chunks_mut(w).zip(c_rows.chunks_mut(w));
+                    for (r, ((o_row, c_row), z_row)) in rows.zip(z_rows.chunks(w)).enumerate() {
+                        let y = b * SMALL_BAND_ROWS + r;
                         let Some(mid) = at(y) else { return };
                         for ((c, r), &z) in c_row.iter_mut().zip(k.radius.iter_mut()).zip(z_row) {
                             *c = coc32(k_inf, z_f, z);
-                            *r = model.radius_map.map32(min32(0.5 * *c, half_cap));
+                            *r = model.gather_radius32(*c);
                         }
                         let (up, down) = (y.checked_sub(1).and_then(at), at(y + 1));
                         // Chord weights of the centre row (t = 0) and the rows
-                        // above and below (t = 1), and the chords' length inside
-                        // the image.
+                        // above and below (t = 1), and the chords' length
+                        // inside the image.
                         let rows_off = (up.is_some() as u8 + down.is_some() as u8) as f32;
                         for (x, &r) in k.radius.iter().enumerate() {
                             let r2 = r * r;
@@ -350,9 +369,10 @@ fn gather_small(
                             k.core1[x] = min32(2.0 * h1, 1.0);
                             k.side1[x] = max32(h1 - 0.5, 0.0);
                         }
-                        small_row_sum(mid, &k.core0, &k.side0, &mut k.sum, true);
+                        k.sum.fill(0.0);
+                        small_row_sum(mid, &k.core0, &k.side0, &mut k.sum);
                         for row in [up, down].into_iter().flatten() {
-                            small_row_sum(row, &k.core1, &k.side1, &mut k.sum, false);
+                            small_row_sum(row, &k.core1, &k.side1, &mut k.sum);
                         }
                         for (((o, &v), &r), (&s, &wt)) in o_row
                             .iter_mut()
@@ -363,14 +383,15 @@ fn gather_small(
                             // The disc of radius ½ is the pixel itself.
                             *o = if r <= 0.5 || wt <= 0.0 { v } else { s / wt };
                         }
-                    },
-                )
-            },
-        );
+                    }
+                },
+            )
+        });
 }
 
-/// Per-row scratch of [`gather_small`].
-struct SmallRow {
+/// One row of scratch for a band of [`gather_small`].
+#[derive(Debug, Default)]
+pub(crate) struct SmallRow {
     radius: Vec<f32>,
     weight: Vec<f32>,
     sum: Vec<f32>,
@@ -381,34 +402,36 @@ struct SmallRow {
 }
 
 impl SmallRow {
-    fn new(w: usize) -> Self {
-        let v = || vec![0.0f32; w];
-        Self {
-            radius: v(),
-            weight: v(),
-            sum: v(),
-            core0: v(),
-            side0: v(),
-            core1: v(),
-            side1: v(),
+    /// Size every array for rows of `w` pixels (no allocation when unchanged).
+    fn fit(&mut self, w: usize) {
+        for v in [
+            &mut self.radius,
+            &mut self.weight,
+            &mut self.sum,
+            &mut self.core0,
+            &mut self.side0,
+            &mut self.core1,
+            &mut self.side1,
+        ] {
+            v.resize(w, 0.0);
         }
     }
 }
 
-/// `sum[x] (=|+=) core[x]·row[x] + side[x]·(row[x − 1] + row[x + 1])`, zero
-/// outside the row: one row's chord integral for every pixel.
+/// `sum[x] += core[x]·row[x] + side[x]·(row[x − 1] + row[x + 1])`, zero
+/// outside the row: one row's chord integral for every pixel. The interior
+/// runs over 3-pixel windows, so it vectorises; the two end pixels apart.
 #[inline(always)]
-fn small_row_sum(row: &[f32], core: &[f32], side: &[f32], sum: &mut [f32], first: bool) {
-    let w = row.len();
+fn small_row_sum(row: &[f32], core: &[f32], side: &[f32], sum: &mut [f32]) {
+    let w = row.len().min(core.len()).min(side.len()).min(sum.len());
     let term = |x: usize| {
         let left = if x > 0 { row[x - 1] } else { 0.0 };
-        let right = row.get(x + 1).copied().unwrap_or(0.0);
+        let right = if x + 1 < w { row[x + 1] } else { 0.0 };
         core[x] * row[x] + side[x] * (left + right)
     };
-    if w < 3 || core.len() != w || side.len() != w || sum.len() != w {
-        for x in 0..w.min(core.len()).min(side.len()).min(sum.len()) {
-            let t = term(x);
-            sum[x] = if first { t } else { sum[x] + t };
+    if w < 3 {
+        for (x, s) in sum.iter_mut().take(w).enumerate() {
+            *s += term(x);
         }
         return;
     }
@@ -419,11 +442,10 @@ fn small_row_sum(row: &[f32], core: &[f32], side: &[f32], sum: &mut [f32], first
         .zip(&side[1..w - 1])
         .zip(row.windows(3));
     for (((s, &c), &e), win) in interior {
-        let t = c * win[1] + e * (win[0] + win[2]);
-        *s = if first { t } else { *s + t };
+        *s += c * win[1] + e * (win[0] + win[2]);
     }
-    sum[0] = if first { t0 } else { sum[0] + t0 };
-    sum[w - 1] = if first { tl } else { sum[w - 1] + tl };
+    sum[0] += t0;
+    sum[w - 1] += tl;
 }
 
 /// The general gather: tile plans, prefix rows, occlusion near depth edges.
@@ -454,7 +476,6 @@ fn gather_general(
     s.tile_zmax.resize(tx * ty, 0.0);
     let k_inf = model.coc_at_infinity_px as f32;
     let z_f = model.focus_distance_m as f32;
-    let half_cap = model.half_cap_px as f32;
     // One pass per band of TILE rows: CoC, radius, 1/area, prefix rows and
     // the band's tile statistics.
     s.radius
@@ -485,7 +506,7 @@ fn gather_general(
                             *c = coc32(k_inf, z_f, z);
                         }
                         for (r, &c) in rs.iter_mut().zip(cs.iter()) {
-                            *r = model.radius_map.map32(min32(0.5 * c, half_cap));
+                            *r = model.gather_radius32(c);
                         }
                         for (a, &r) in ia.iter_mut().zip(rs.iter()) {
                             *a = 1.0 / max32(std::f32::consts::PI * r * r, 1.0);
@@ -1094,7 +1115,14 @@ mod tests {
             let (mut coc_b, mut out_b) = (Image::default(), Image::default());
             crate::fit(&mut out_a, sharp.width, sharp.height);
             crate::fit(&mut coc_a, sharp.width, sharp.height);
-            gather_small(&sharp, &depth, &m, &mut coc_a, &mut out_a);
+            gather_small(
+                &sharp,
+                &depth,
+                &m,
+                &mut DofScratch::default(),
+                &mut coc_a,
+                &mut out_a,
+            );
             let mut scratch = DofScratch::default();
             gather(&sharp, &depth, &m, &mut scratch, &mut coc_b, &mut out_b);
             assert_eq!(coc_a, coc_b);
