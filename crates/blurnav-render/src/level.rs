@@ -60,6 +60,8 @@ pub(crate) struct RowScratch {
     plane_v: Vec<f32>,
     plane_lod: Vec<f32>,
     plane_irr: Vec<f32>,
+    /// Material of each sample's visible surface (`u32::MAX`: none).
+    material: Vec<u32>,
 }
 
 impl RowScratch {
@@ -351,15 +353,16 @@ impl LevelColumns {
             self.bv0.get(cols.clone()),
             self.bv1.get(cols.clone()),
         ) {
-            for (k, (v, lod)) in s.col_v.iter_mut().zip(s.col_lod.iter_mut()).enumerate() {
-                *v = vb[k] - b * t_v[k];
-                let av = av0[k] + b * av1[k];
-                let bv = bv0[k] + b * bv1[k];
-                *lod =
-                    footprint_lod32(au[k] * au[k] + av * av, bu[k] * bu[k] + bv * bv) + view.bias;
-            }
+            let (col_v, col_lod, bias) = (&mut s.col_v, &mut s.col_lod, view.bias);
+            blurnav_core::simd::dispatch(move || {
+                for (k, (v, lod)) in col_v.iter_mut().zip(col_lod.iter_mut()).enumerate() {
+                    *v = vb[k] - b * t_v[k];
+                    let av = av0[k] + b * av1[k];
+                    let bv = bv0[k] + b * bv1[k];
+                    *lod = footprint_lod32(au[k] * au[k] + av * av, bu[k] * bu[k] + bv * bv) + bias;
+                }
+            });
         }
-        let plane_tex = plane_material.and_then(|m| textures.get(m));
         let (Some(u_m), Some(irr), Some(mat)) = (
             self.u_m.get(cols.clone()),
             self.irradiance.get(cols.clone()),
@@ -367,19 +370,49 @@ impl LevelColumns {
         ) else {
             return;
         };
-        for k in 0..n.min(t_out.len()).min(lum_out.len()) {
-            let tp = s.plane_t[k];
-            if tp < t_v[k] {
-                t_out[k] = tp;
-                lum_out[k] = plane_tex.map_or(0.0, |tex| {
-                    tex.sample32(s.plane_u[k], s.plane_v[k], s.plane_lod[k]) * s.plane_irr[k]
-                });
-            } else {
-                t_out[k] = t_v[k];
-                lum_out[k] = textures.get(mat[k] as usize).map_or(0.0, |tex| {
-                    tex.sample32(u_m[k], s.col_v[k], s.col_lod[k]) * irr[k]
-                });
+        // Each sample's visible surface (vectorised): its depth, and its
+        // lookup in the `plane_*` arrays, with its material.
+        let n = n.min(t_out.len()).min(lum_out.len());
+        let plane_mat = plane_material.map_or(u32::MAX, |m| m as u32);
+        s.material.resize(n, 0);
+        let (pt, pu, pv, plod, pirr) = (
+            &s.plane_t[..n],
+            &mut s.plane_u[..n],
+            &mut s.plane_v[..n],
+            &mut s.plane_lod[..n],
+            &mut s.plane_irr[..n],
+        );
+        let (cv, clod, smat) = (&s.col_v[..n], &s.col_lod[..n], &mut s.material[..n]);
+        let (t_v, u_m, irr, mat, t_out) =
+            (&t_v[..n], &u_m[..n], &irr[..n], &mat[..n], &mut t_out[..n]);
+        for k in 0..n {
+            let plane = pt[k] < t_v[k];
+            t_out[k] = if plane { pt[k] } else { t_v[k] };
+            pu[k] = if plane { pu[k] } else { u_m[k] };
+            pv[k] = if plane { pv[k] } else { cv[k] };
+            plod[k] = if plane { plod[k] } else { clod[k] };
+            pirr[k] = if plane { pirr[k] } else { irr[k] };
+            smat[k] = if plane { plane_mat } else { mat[k] };
+        }
+        // Then the lookups, one call per run of samples on one material.
+        let mut k = 0;
+        while k < n {
+            let m = smat[k];
+            let mut e = k + 1;
+            while e < n && smat[e] == m {
+                e += 1;
             }
+            match textures.get(m as usize) {
+                Some(tex) => tex.sample32_row(
+                    &pu[k..e],
+                    &pv[k..e],
+                    &plod[k..e],
+                    &pirr[k..e],
+                    &mut lum_out[k..e],
+                ),
+                None => lum_out[k..e].fill(0.0),
+            }
+            k = e;
         }
     }
 }
@@ -409,17 +442,22 @@ fn floor_row(
     let n = hx.len().min(hy.len()).min(s.plane_t.len());
     let (hx, hy) = (&hx[..n], &hy[..n]);
     let pt = &mut s.plane_t[..n];
+    // A copy: the closures below read the floor from registers, not
+    // through a pointer the compiler must re-load every iteration.
+    let f = *f;
     if f.amp == 0.0 {
         pt.fill(t0);
     } else {
-        for k in 0..n {
-            let (hx, hy) = (hx[k], hy[k]);
-            let (h, gx, gy) = f.height_and_gradient(ox + t0 * hx, oy + t0 * hy);
-            // g(t₀) = o_z − b·t₀ − h = −h; g' = −b − ∇h·h.
-            let dg = -b - gx * hx - gy * hy;
-            let t = if dg < 0.0 { t0 + h / dg } else { t0 };
-            pt[k] = min32(max32(t, lo), hi);
-        }
+        blurnav_core::simd::dispatch(move || {
+            for k in 0..n {
+                let (hx, hy) = (hx[k], hy[k]);
+                let (h, gx, gy) = f.height_and_gradient(ox + t0 * hx, oy + t0 * hy);
+                // g(t₀) = o_z − b·t₀ − h = −h; g' = −b − ∇h·h.
+                let dg = -b - gx * hx - gy * hy;
+                let t = if dg < 0.0 { t0 + h / dg } else { t0 };
+                pt[k] = min32(max32(t, lo), hi);
+            }
+        });
     }
     if !shade {
         return;
@@ -434,34 +472,37 @@ fn floor_row(
     let (ku, kv) = planes.floor_k;
     let (fox, foy) = planes.floor_origin;
     let flat = f.amp == 0.0;
-    for k in 0..n {
-        let (hx, hy, t) = (hx[k], hy[k], pt[k]);
-        let (px, py) = (ox + t * hx, oy + t * hy);
-        let (gx, gy) = if flat {
-            (0.0, 0.0)
-        } else {
-            let (_, gx, gy) = f.height_and_gradient(px, py);
-            (gx, gy)
-        };
-        let inv = 1.0 / (gx * gx + gy * gy + 1.0).sqrt();
-        let (nx, ny, nz) = (-gx * inv, -gy * inv, inv);
-        pirr[k] = planes.ambient + planes.sun_intensity * max32(nx * sx + ny * sy + nz * sz, 0.0);
-        // Ray differentials on the tangent plane (as `trace::shade_frame`):
-        // dP = t·(dd − d·(dd·n)/(d·n)), d = (hx, hy, −b), dd_u horizontal,
-        // dd_v = (0, 0, −step).
-        let dn = hx * nx + hy * ny - b * nz;
-        let dn = if dn.abs() < 1e-4 { -1e-4 } else { dn };
-        let inv_dn = 1.0 / dn;
-        let cu = (du_x * nx + du_y * ny) * inv_dn;
-        let cv = -step * nz * inv_dn;
-        let au = (du_x - hx * cu) * t * ku;
-        let av = (du_y - hy * cu) * t * kv;
-        let bu = -hx * cv * t * ku;
-        let bv = -hy * cv * t * kv;
-        plod[k] = footprint_lod32(au * au + av * av, bu * bu + bv * bv) + view.bias;
-        pu[k] = fox + t * hx;
-        pv[k] = foy + t * hy;
-    }
+    let (ambient, sun_intensity, bias) = (planes.ambient, planes.sun_intensity, view.bias);
+    blurnav_core::simd::dispatch(move || {
+        for k in 0..n {
+            let (hx, hy, t) = (hx[k], hy[k], pt[k]);
+            let (px, py) = (ox + t * hx, oy + t * hy);
+            let (gx, gy) = if flat {
+                (0.0, 0.0)
+            } else {
+                let (_, gx, gy) = f.height_and_gradient(px, py);
+                (gx, gy)
+            };
+            let inv = 1.0 / (gx * gx + gy * gy + 1.0).sqrt();
+            let (nx, ny, nz) = (-gx * inv, -gy * inv, inv);
+            pirr[k] = ambient + sun_intensity * max32(nx * sx + ny * sy + nz * sz, 0.0);
+            // Ray differentials on the tangent plane (as `trace::shade_frame`):
+            // dP = t·(dd − d·(dd·n)/(d·n)), d = (hx, hy, −b), dd_u horizontal,
+            // dd_v = (0, 0, −step).
+            let dn = hx * nx + hy * ny - b * nz;
+            let dn = if dn.abs() < 1e-4 { -1e-4 } else { dn };
+            let inv_dn = 1.0 / dn;
+            let cu = (du_x * nx + du_y * ny) * inv_dn;
+            let cv = -step * nz * inv_dn;
+            let au = (du_x - hx * cu) * t * ku;
+            let av = (du_y - hy * cu) * t * kv;
+            let bu = -hx * cv * t * ku;
+            let bv = -hy * cv * t * kv;
+            plod[k] = footprint_lod32(au * au + av * av, bu * bu + bv * bv) + bias;
+            pu[k] = fox + t * hx;
+            pv[k] = foy + t * hy;
+        }
+    });
 }
 
 /// Ceiling candidates of a row above the horizon (`b < 0`).
@@ -478,7 +519,8 @@ fn ceiling_row(
     shade: bool,
 ) {
     let t = (c - view.oz) / -b;
-    let n = hx.len().min(hy.len());
+    // (`RowScratch::resize` gives every scratch array the same length.)
+    let n = hx.len().min(hy.len()).min(s.plane_t.len());
     s.plane_t[..n].fill(t);
     if !shade {
         return;
@@ -494,19 +536,22 @@ fn ceiling_row(
     let cv = view.step / dn;
     let (au, av) = (view.du_x * t * ku, view.du_y * t * kv);
     let la = au * au + av * av;
-    let rows = s
-        .plane_u
-        .iter_mut()
-        .zip(s.plane_v.iter_mut())
-        .zip(s.plane_lod.iter_mut());
-    for (k, ((pu, pv), plod)) in rows.enumerate().take(n) {
-        let (hx, hy) = (hx[k], hy[k]);
-        let bu = -hx * cv * t * ku;
-        let bv = -hy * cv * t * kv;
-        *plod = footprint_lod32(la, bu * bu + bv * bv) + view.bias;
-        *pu = cox + t * hx;
-        *pv = coy + t * hy;
-    }
+    let bias = view.bias;
+    let (pu, pv, plod) = (
+        &mut s.plane_u[..n],
+        &mut s.plane_v[..n],
+        &mut s.plane_lod[..n],
+    );
+    blurnav_core::simd::dispatch(move || {
+        for k in 0..n {
+            let (hx, hy) = (hx[k], hy[k]);
+            let bu = -hx * cv * t * ku;
+            let bv = -hy * cv * t * kv;
+            plod[k] = footprint_lod32(la, bu * bu + bv * bv) + bias;
+            pu[k] = cox + t * hx;
+            pv[k] = coy + t * hy;
+        }
+    });
 }
 
 #[cfg(test)]

@@ -229,10 +229,9 @@ impl MipTexture {
 }
 
 impl MipTexture {
-    /// [`Self::sample`] in f32 for the level-camera path. Coordinates are
-    /// converted to 16.16 fixed point (one conversion each; the shift is
-    /// the floor), so `|u|, |v|` must stay below ~32 000 texels: callers
-    /// reduce them to a tile or to a tile-aligned origin.
+    /// [`Self::sample`] in f32 for the level-camera path. `|u|, |v|` must
+    /// stay far below 2²² texels (`texel_floor`): callers reduce them to a
+    /// tile or to a tile-aligned origin.
     #[inline(always)]
     pub fn sample32(&self, u_m: f32, v_m: f32, lod: f32) -> f32 {
         let max_level = (self.level32.len() - 1) as f32;
@@ -255,6 +254,143 @@ impl MipTexture {
     }
 }
 
+impl MipTexture {
+    /// `out[k] = sample32(u[k], v[k], lod[k]) · irr[k]` over a row of
+    /// lookups, the same bits as the per-pixel calls.
+    ///
+    /// The row is split into runs whose lookups share a mip level (the
+    /// level changes slowly along a row); inside a run the level's
+    /// constants are loop invariants and the arithmetic has no branches,
+    /// so the loop vectorises (on AVX2 through `simd::dispatch`), with
+    /// only the texel loads done lane by lane.
+    pub fn sample32_row(&self, u: &[f32], v: &[f32], lod: &[f32], irr: &[f32], out: &mut [f32]) {
+        let n = u
+            .len()
+            .min(v.len())
+            .min(lod.len())
+            .min(irr.len())
+            .min(out.len());
+        let (u, v, lod, irr, out) = (&u[..n], &v[..n], &lod[..n], &irr[..n], &mut out[..n]);
+        let top = self.level32.len().saturating_sub(1);
+        let max_level = top as f32;
+        let clamp = move |lod: f32| {
+            let lod = if lod > 0.0 { lod } else { 0.0 };
+            if lod < max_level { lod } else { max_level }
+        };
+        let mut k = 0;
+        while k < n {
+            let l0 = clamp(lod[k]) as i32 as usize;
+            let mut e = k + 1;
+            while e < n && clamp(lod[e]) as i32 as usize == l0 {
+                e += 1;
+            }
+            let (Some(a), Some(b)) = (self.level32.get(l0), self.level32.get((l0 + 1).min(top)))
+            else {
+                out[k..e].fill(0.0);
+                k = e;
+                continue;
+            };
+            let (us, vs, ls, is, os) = (&u[k..e], &v[k..e], &lod[k..e], &irr[k..e], &mut out[k..e]);
+            if let (Some(a), Some(b)) = (a.view(), b.view()) {
+                let l0f = l0 as f32;
+                blurnav_core::simd::dispatch(move || {
+                    trilinear_run(a, b, l0f, max_level, us, vs, ls, is, os)
+                });
+            } else {
+                for j in 0..os
+                    .len()
+                    .min(us.len())
+                    .min(vs.len())
+                    .min(ls.len())
+                    .min(is.len())
+                {
+                    os[j] = self.sample32(us[j], vs[j], ls[j]) * is[j];
+                }
+            }
+            k = e;
+        }
+    }
+}
+
+/// The lookups of one run at mip levels `a` (`l0f`) and `b`: a function of
+/// its own so that every array is a reference argument, which the
+/// compiler knows does not alias `out` (the loop vectoriser needs that to
+/// gather the texels).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn trilinear_run(
+    a: Pow2View<'_>,
+    b: Pow2View<'_>,
+    l0f: f32,
+    max_level: f32,
+    us: &[f32],
+    vs: &[f32],
+    ls: &[f32],
+    is: &[f32],
+    out: &mut [f32],
+) {
+    let n = out
+        .len()
+        .min(us.len())
+        .min(vs.len())
+        .min(ls.len())
+        .min(is.len());
+    for j in 0..n {
+        let lod = if ls[j] > 0.0 { ls[j] } else { 0.0 };
+        let lod = if lod < max_level { lod } else { max_level };
+        let frac = lod - l0f;
+        let ta = a.bilinear(us[j], vs[j]);
+        let tb = b.bilinear(us[j], vs[j]);
+        // At the top level `b` is `a` and `frac` is 0.
+        let t = if frac > 0.0 {
+            ta + frac * (tb - ta)
+        } else {
+            ta
+        };
+        out[j] = t * is[j];
+    }
+}
+
+/// A power-of-two [`Level32`] by value, for the vectorised row lookups:
+/// every field a loop invariant the compiler keeps in registers, the wrap a
+/// mask, and the four texels of a lookup read from four views of the data
+/// of one length, at one index clamped below it (a no-op for valid
+/// coordinates, see `Level32::bilinear`): loads without bounds checks,
+/// which is what lets the loop vectorise.
+#[derive(Clone, Copy)]
+struct Pow2View<'a> {
+    /// The data from texel offsets 0, 1, s and s + 1.
+    d00: &'a [f32],
+    d01: &'a [f32],
+    d10: &'a [f32],
+    d11: &'a [f32],
+    scale: [f32; 2],
+    mask: [i32; 2],
+    stride: usize,
+    /// The largest index into the four views (each has `last + 1` texels).
+    last: usize,
+}
+
+impl Pow2View<'_> {
+    #[inline(always)]
+    fn bilinear(&self, u_m: f32, v_m: f32) -> f32 {
+        // `Level32::bilinear`'s arithmetic, step for step.
+        let (xi, fx) = texel_floor(u_m, self.scale[0]);
+        let (yi, fy) = texel_floor(v_m, self.scale[1]);
+        let (x0, y0) = ((xi & self.mask[0]) as usize, (yi & self.mask[1]) as usize);
+        // Loop invariants: the compiler checks these slicings once, then
+        // knows every index below is in bounds.
+        let last = self.last;
+        let (d00, d01) = (&self.d00[..=last], &self.d01[..=last]);
+        let (d10, d11) = (&self.d10[..=last], &self.d11[..=last]);
+        let i = (y0 * self.stride + x0).min(last);
+        let (a, b, c, e) = (d00[i], d01[i], d10[i], d11[i]);
+        let top = a + fx * (b - a);
+        let bottom = c + fx * (e - c);
+        top + fy * (bottom - top)
+    }
+}
+
 /// One mip level for the f32 lookups: the texels with the first column
 /// repeated after the last and the first row after the bottom one, so the
 /// four texels of a bilinear lookup are always `i, i + 1, i + s, i + s + 1`
@@ -262,8 +398,8 @@ impl MipTexture {
 #[derive(Debug, Clone)]
 struct Level32 {
     data: Vec<f32>,
-    /// Texels per metre `[along, up]`, times 65 536 (16.16 fixed point).
-    scale_fx: [f32; 2],
+    /// Texels per metre `[along, up]`.
+    scale: [f32; 2],
     width: usize,
     height: usize,
     stride: usize,
@@ -284,7 +420,7 @@ impl Level32 {
         }
         Self {
             data,
-            scale_fx: [(scale[0] * 65536.0) as f32, (scale[1] * 65536.0) as f32],
+            scale: [scale[0] as f32, scale[1] as f32],
             width: w,
             height: h,
             stride,
@@ -292,14 +428,29 @@ impl Level32 {
         }
     }
 
+    /// This level as a [`Pow2View`] (`None` unless `pow2`).
+    fn view(&self) -> Option<Pow2View<'_>> {
+        let s = self.stride;
+        // Indices `i` with `i + s + 1` inside the data.
+        let n = self.data.len().checked_sub(s + 1).filter(|&n| n > 0)?;
+        let at = |k: usize| self.data.get(k..k + n);
+        Some(Pow2View {
+            d00: at(0)?,
+            d01: at(1)?,
+            d10: at(s)?,
+            d11: at(s + 1)?,
+            scale: self.scale,
+            mask: [self.width as i32 - 1, self.height as i32 - 1],
+            stride: s,
+            last: n - 1,
+        })
+        .filter(|_| self.pow2)
+    }
+
     #[inline(always)]
     fn bilinear(&self, u_m: f32, v_m: f32) -> f32 {
-        // Texel centres sit at half-integers: shift by half a texel.
-        let xf = ((u_m * self.scale_fx[0]) as i32).wrapping_sub(32768);
-        let yf = ((v_m * self.scale_fx[1]) as i32).wrapping_sub(32768);
-        let (xi, yi) = (xf >> 16, yf >> 16);
-        const INV: f32 = 1.0 / 65536.0;
-        let (fx, fy) = ((xf & 0xffff) as f32 * INV, (yf & 0xffff) as f32 * INV);
+        let (xi, fx) = texel_floor(u_m, self.scale[0]);
+        let (yi, fy) = texel_floor(v_m, self.scale[1]);
         let (x0, y0) = if self.pow2 {
             // Two's complement: the mask wraps negative indices too.
             (
@@ -322,6 +473,27 @@ impl Level32 {
         let bottom = c + fx * (e - c);
         top + fy * (bottom - top)
     }
+}
+
+/// The texel left of (below) surface coordinate `u_m` at `scale` texels
+/// per metre, and the bilinear weight of the next one: `(⌊x⌋, x − ⌊x⌋)`
+/// for `x = u_m·scale − ½` (texel centres sit at half-integers).
+///
+/// f32 arithmetic only, so loops over it vectorise (`as i32` saturates,
+/// which costs a scalar sequence per lane): adding and removing
+/// 1.5·2²³ rounds to an integer, one compare turns that into the floor, and
+/// adding it again leaves the integer in the low mantissa bits. Exact for
+/// |x| < 2²²; callers keep coordinates within a tile or a tile-aligned
+/// origin (far below that). Beyond it the index is wrong but still wrapped
+/// into the texture by the caller, never out of bounds.
+#[inline(always)]
+fn texel_floor(u_m: f32, scale: f32) -> (i32, f32) {
+    const MAGIC: f32 = 12_582_912.0; // 1.5·2²³
+    let x = u_m * scale - 0.5;
+    let r = (x + MAGIC) - MAGIC;
+    let f = if r > x { r - 1.0 } else { r };
+    let i = ((f + MAGIC).to_bits() as i32).wrapping_sub(MAGIC.to_bits() as i32);
+    (i, x - f)
 }
 
 /// `floor` as an integer without a libm call (the baseline x86-64 target
@@ -497,4 +669,72 @@ pub(crate) fn hash3(seed: u64, a: u64, b: u64) -> u64 {
 #[inline]
 pub(crate) fn unit(h: u64) -> f64 {
     (h >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn texel_floor_is_the_floor_and_its_fraction() {
+        // Ordinary coordinates, integers, half-integers (texel centres),
+        // negatives and the largest texel coordinates the callers use.
+        let scale = 64.0f32;
+        for k in -40_000..40_000 {
+            let u = k as f32 * 0.013_7 + 0.000_3 * (k % 7) as f32;
+            let (i, f) = texel_floor(u, scale);
+            let x = u * scale - 0.5;
+            assert_eq!(i as f32, x.floor(), "u = {u}");
+            assert_eq!(f, x - x.floor(), "u = {u}");
+            assert!((0.0..1.0).contains(&f));
+        }
+        for x in [
+            0.0f32,
+            0.5,
+            1.0,
+            -0.5,
+            -1.0,
+            255.5,
+            4_000_000.0,
+            -3_999_999.5,
+        ] {
+            let (i, f) = texel_floor(x + 0.5, 1.0);
+            assert_eq!((i as f32, f), (x.floor(), x - x.floor()), "x = {x}");
+        }
+    }
+
+    #[test]
+    fn row_lookups_equal_the_lookups_one_by_one() {
+        let textures = [
+            MipTexture::procedural(0.3, Pattern::Bark, [0.5, 2.0], 0.8, 7),
+            MipTexture::procedural(0.2, Pattern::Ground, [1.0, 1.0], 0.6, 8),
+            MipTexture::uniform(0.4),
+            // Not a power of two: the per-lookup path inside the row call.
+            MipTexture::from_base(
+                Image {
+                    width: 3,
+                    height: 5,
+                    data: (0..15).map(|i| i as f32 / 15.0).collect(),
+                },
+                [0.3, 0.5],
+            ),
+        ];
+        let n = 2000;
+        let h = |i: usize, k: u64| unit(hash3(99, i as u64, k)) as f32;
+        let u: Vec<f32> = (0..n).map(|i| 3.0 * h(i, 0) - 0.5).collect();
+        let v: Vec<f32> = (0..n).map(|i| 5.0 * h(i, 1) - 1.0).collect();
+        // Runs of slowly varying mip levels, below 0 and above the top.
+        let lod: Vec<f32> = (0..n)
+            .map(|i| (i as f32 / 150.0) - 1.5 + 0.2 * h(i, 2))
+            .collect();
+        let irr: Vec<f32> = (0..n).map(|i| 0.5 + h(i, 3)).collect();
+        for (t, tex) in textures.iter().enumerate() {
+            let mut out = vec![f32::NAN; n];
+            tex.sample32_row(&u, &v, &lod, &irr, &mut out);
+            for i in 0..n {
+                let want = tex.sample32(u[i], v[i], lod[i]) * irr[i];
+                assert_eq!(out[i].to_bits(), want.to_bits(), "texture {t}, lookup {i}");
+            }
+        }
+    }
 }
