@@ -262,7 +262,11 @@ fn naive(case: &Case) -> usize {
 
 fn ours(case: &Case) -> usize {
     // A shared, uncopied view of the bytes, as the naive decoder has.
-    let src = Box::new(std::io::Cursor::new(case.shared.clone()));
+    count_batches(Box::new(std::io::Cursor::new(case.shared.clone())), case)
+}
+
+/// Events decoded from `src`, batch by batch.
+fn count_batches(src: Box<dyn blurnav_io::Source>, case: &Case) -> usize {
     let mut r = EventReader::from_source(src, Some(case.format), Path::new("bench")).expect("open");
     let mut b = EventBuffer::with_capacity(blurnav_io::DEFAULT_BATCH_EVENTS);
     let mut n = 0;
@@ -271,6 +275,29 @@ fn ours(case: &Case) -> usize {
         black_box(&b);
     }
     n
+}
+
+/// A `Read + Seek` wrapper the decoders do not recognise as bytes in
+/// memory, so they stream it through their read buffer as they do a file.
+struct Opaque(std::io::Cursor<std::sync::Arc<[u8]>>);
+
+impl std::io::Read for Opaque {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        self.0.read(buf)
+    }
+}
+
+impl std::io::Seek for Opaque {
+    fn seek(&mut self, pos: std::io::SeekFrom) -> std::io::Result<u64> {
+        self.0.seek(pos)
+    }
+}
+
+fn streamed(case: &Case) -> usize {
+    count_batches(
+        Box::new(Opaque(std::io::Cursor::new(case.shared.clone()))),
+        case,
+    )
 }
 
 /// AEDAT4 split: only the LZ4 blocks of the event packets, decompressed
@@ -387,6 +414,16 @@ fn main() {
         );
     }
     if let Some(c) = all.iter().find(|c| c.format == Format::Aedat4) {
+        // The same bytes through a reader the decoder cannot see into, as a
+        // file is: packets are copied through the read buffer first.
+        let (wall, cpu_rate) = best_mev_s(c.events, || streamed(c));
+        println!(
+            "{:<14} {:>10} {:>10.1} {:>10}   (read as a stream, as from a file: one copy more)",
+            "AEDAT4 (LZ4)",
+            c.events,
+            wall,
+            cpu(cpu_rate),
+        );
         let mut buf = Vec::new();
         let plain = lz4_blocks_only(&c.bytes, &mut buf);
         let (wall, cpu_rate) = best_mev_s(plain, || lz4_blocks_only(&c.bytes, &mut buf));

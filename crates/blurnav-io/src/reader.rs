@@ -9,8 +9,110 @@ use crate::error::{FResult, Fault};
 use crate::{Format, IoError, Metadata};
 
 /// A byte source a decoder can read and seek (a file, or bytes in memory).
-pub trait Source: Read + Seek + Send {}
-impl<T: Read + Seek + Send> Source for T {}
+///
+/// Bytes in memory (`std::io::Cursor` over a `Vec<u8>` or an `Arc<[u8]>`,
+/// as [`EventReader::from_bytes`] makes) are recognised, and decoders that
+/// can read their packets in place do so without copying them.
+pub trait Source: Read + Seek + Send + std::any::Any {}
+impl<T: Read + Seek + Send + 'static> Source for T {}
+
+/// A [`Source`] for a packet decoder: buffered when it is a stream (file),
+/// read in place when its bytes are already in memory. Both give the same
+/// bytes; the in-memory kind just never copies them into a read buffer.
+pub(crate) enum PacketInput {
+    Buffered(std::io::BufReader<Box<dyn Source>>),
+    Vec(std::io::Cursor<Vec<u8>>),
+    Shared(std::io::Cursor<std::sync::Arc<[u8]>>),
+}
+
+/// The unread rest of an in-memory cursor.
+fn rest<T: AsRef<[u8]>>(c: &std::io::Cursor<T>) -> &[u8] {
+    let d = c.get_ref().as_ref();
+    d.get(c.position().min(d.len() as u64) as usize..)
+        .unwrap_or_default()
+}
+
+impl PacketInput {
+    /// `src` in memory as it is, or behind a read buffer of `capacity` bytes.
+    pub fn new(mut src: Box<dyn Source>, capacity: usize) -> Self {
+        use std::io::Cursor;
+        use std::sync::Arc;
+        // (Taking the cursor out leaves an empty one in the box, dropped.)
+        let any = &mut *src as &mut dyn std::any::Any;
+        if let Some(c) = any.downcast_mut::<Cursor<Vec<u8>>>() {
+            return PacketInput::Vec(std::mem::take(c));
+        }
+        if let Some(c) = any.downcast_mut::<Cursor<Arc<[u8]>>>() {
+            return PacketInput::Shared(std::mem::take(c));
+        }
+        PacketInput::Buffered(std::io::BufReader::with_capacity(capacity, src))
+    }
+
+    /// The bytes available without reading (see [`Self::fill_buf`]).
+    pub fn buffer(&self) -> &[u8] {
+        match self {
+            PacketInput::Buffered(b) => b.buffer(),
+            PacketInput::Vec(c) => rest(c),
+            PacketInput::Shared(c) => rest(c),
+        }
+    }
+
+    /// Refill the read buffer if it is empty (in memory: nothing to do).
+    pub fn fill_buf(&mut self) -> std::io::Result<()> {
+        use std::io::BufRead;
+        match self {
+            PacketInput::Buffered(b) => b.fill_buf().map(|_| ()),
+            PacketInput::Vec(_) | PacketInput::Shared(_) => Ok(()),
+        }
+    }
+
+    /// Mark `n` bytes of [`Self::buffer`] as read.
+    pub fn consume(&mut self, n: usize) {
+        use std::io::BufRead;
+        match self {
+            PacketInput::Buffered(b) => b.consume(n),
+            PacketInput::Vec(c) => c.consume(n),
+            PacketInput::Shared(c) => c.consume(n),
+        }
+    }
+
+    /// Skip `n` bytes forward (or back), keeping the buffer where it can.
+    pub fn seek_relative(&mut self, n: i64) -> std::io::Result<()> {
+        match self {
+            PacketInput::Buffered(b) => b.seek_relative(n),
+            PacketInput::Vec(c) => c.seek(std::io::SeekFrom::Current(n)).map(|_| ()),
+            PacketInput::Shared(c) => c.seek(std::io::SeekFrom::Current(n)).map(|_| ()),
+        }
+    }
+}
+
+impl Read for PacketInput {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        match self {
+            PacketInput::Buffered(b) => b.read(buf),
+            PacketInput::Vec(c) => c.read(buf),
+            PacketInput::Shared(c) => c.read(buf),
+        }
+    }
+
+    fn read_exact(&mut self, buf: &mut [u8]) -> std::io::Result<()> {
+        match self {
+            PacketInput::Buffered(b) => b.read_exact(buf),
+            PacketInput::Vec(c) => c.read_exact(buf),
+            PacketInput::Shared(c) => c.read_exact(buf),
+        }
+    }
+}
+
+impl Seek for PacketInput {
+    fn seek(&mut self, pos: std::io::SeekFrom) -> std::io::Result<u64> {
+        match self {
+            PacketInput::Buffered(b) => b.seek(pos),
+            PacketInput::Vec(c) => c.seek(pos),
+            PacketInput::Shared(c) => c.seek(pos),
+        }
+    }
+}
 
 /// One format's decoder: an explicit state machine over a [`Source`] that
 /// appends events to the caller's buffer.
@@ -91,7 +193,9 @@ impl EventReader {
         })
     }
 
-    /// Decode a file already in memory (fuzzing, benchmarks, tests).
+    /// Decode a file already in memory. Decoders that can read in place
+    /// do (AEDAT4 decompresses its packets straight from `bytes`); the
+    /// results are those of the same bytes read as a stream.
     pub fn from_bytes(
         bytes: Vec<u8>,
         format: Option<Format>,

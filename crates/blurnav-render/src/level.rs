@@ -10,8 +10,11 @@
 //! change. The flat floor is hit at `t₀ = o_z/b` (the same for the whole
 //! row), the ceiling at `(c − o_z)/(−b)`; the bumps add one Newton step,
 //! as in [`SceneGeom::resolve`]. Everything per pixel is branch-free f32
-//! over structure-of-arrays rows, so the compiler vectorises it; only the
-//! texture lookups are scalar.
+//! over structure-of-arrays rows, so the compiler vectorises it (8 lanes
+//! through `blurnav_core::simd::dispatch` where the CPU has AVX2); the
+//! texture lookups run per stretch of one material and mip level
+//! (`MipTexture::sample32_row`), where only the texel loads are lane by
+//! lane.
 //!
 //! The arithmetic is the general path's (`trace::shade`) rewritten for
 //! these special directions, so the two agree to f32 rounding.

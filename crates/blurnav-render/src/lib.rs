@@ -22,9 +22,10 @@
 //! [`Renderer::render_depth`] gives the same depth bits without shading or
 //! blur, ~7× cheaper than a pinhole render. At f/22 every CoC is sub-pixel
 //! and the gather reads three rows per pixel directly instead of building
-//! prefix sums and tile plans. The gather's
-//! lane-parallel loops run compiled for AVX2 where the CPU has it
-//! (`blurnav_core::simd::dispatch`; same bits either way).
+//! prefix sums and tile plans. The gather's and the level-camera primary
+//! pass's lane-parallel loops, texture lookups included, run compiled for
+//! AVX2 where the CPU has it (`blurnav_core::simd::dispatch`; same bits
+//! either way).
 //!
 //! **Luminance scale**: linear, relative radiance: a white (albedo 1)
 //! Lambertian surface lit by the default sky and sun head-on reads 1.0;

@@ -1,13 +1,13 @@
 //! AEDAT4 decoder: packet by packet, buffers reused across packets.
 
-use std::io::{BufRead, BufReader, Read, Seek, SeekFrom};
+use std::io::{Read, Seek, SeekFrom};
 
 use blurnav_core::EventBuffer;
 
 use super::flatbuf::{self, Buf, PacketEntry};
 use super::{Aedat4Compression, MAX_PACKET_BYTES, xml};
 use crate::error::{FResult, Fault};
-use crate::reader::{Decoder, Source};
+use crate::reader::{Decoder, PacketInput, Source};
 use crate::{Format, Metadata};
 
 const MAGIC: &[u8; 14] = b"#!AER-DAT4.0\r\n";
@@ -29,7 +29,7 @@ struct Inflater {
 }
 
 struct Aedat4Decoder {
-    src: BufReader<Box<dyn Source>>,
+    src: PacketInput,
     /// File offset of the next packet header.
     pos: u64,
     /// Packets end here (data table position, or file length).
@@ -59,7 +59,7 @@ fn truncated(at: u64, what: &str) -> impl Fn(std::io::Error) -> Fault + '_ {
 }
 
 pub(crate) fn open(src: Box<dyn Source>) -> FResult<(Metadata, Box<dyn Decoder>)> {
-    let mut src = BufReader::with_capacity(READ_BUFFER_BYTES, src);
+    let mut src = PacketInput::new(src, READ_BUFFER_BYTES);
     let file_len = src.seek(SeekFrom::End(0))?;
     src.seek(SeekFrom::Start(0))?;
     let mut magic = [0u8; 18];
@@ -280,17 +280,7 @@ impl Aedat4Decoder {
         // loop the slowest of the four (split 7 % faster without).
         let (recs, _) = self.inflater.plain[r.start..end].as_chunks::<16>();
         let len = out.len();
-        out.t_us.extend(
-            recs.iter()
-                .map(|e| i64::from_le_bytes([e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7]])),
-        );
-        out.x
-            .extend(recs.iter().map(|e| u16::from_le_bytes([e[8], e[9]])));
-        out.y
-            .extend(recs.iter().map(|e| u16::from_le_bytes([e[10], e[11]])));
-        out.on.extend(recs.iter().map(|e| e[12] != 0));
-        let or = |col: &[u16]| col.iter().fold(0u16, |a, &v| a | v);
-        let sign = or(&out.x[len..]) | or(&out.y[len..]);
+        let sign = blurnav_core::simd::dispatch(|| split_records(recs, out));
         if sign & 0x8000 != 0
             && let Some(e) = recs.iter().find(|e| e[9] & 0x80 != 0 || e[11] & 0x80 != 0)
         {
@@ -310,6 +300,24 @@ impl Aedat4Decoder {
         self.undelivered = end..r.end;
         Ok(())
     }
+}
+
+/// Append DV's 16-byte event records to `out`'s columns; returns the OR of
+/// the new x and y entries (bit 15 set: some coordinate is negative).
+#[inline(always)]
+fn split_records(recs: &[[u8; 16]], out: &mut EventBuffer) -> u16 {
+    let len = out.len();
+    out.t_us.extend(
+        recs.iter()
+            .map(|e| i64::from_le_bytes([e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7]])),
+    );
+    out.x
+        .extend(recs.iter().map(|e| u16::from_le_bytes([e[8], e[9]])));
+    out.y
+        .extend(recs.iter().map(|e| u16::from_le_bytes([e[10], e[11]])));
+    out.on.extend(recs.iter().map(|e| e[12] != 0));
+    let or = |col: &[u16]| col.iter().fold(0u16, |a, &v| a | v);
+    or(&out.x[len..]) | or(&out.y[len..])
 }
 
 fn size_prefixed(b: &[u8]) -> Result<&[u8], String> {
