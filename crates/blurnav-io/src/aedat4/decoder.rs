@@ -311,11 +311,13 @@ fn split_records(recs: &[[u8; 16]], out: &mut EventBuffer) -> u16 {
         recs.iter()
             .map(|e| i64::from_le_bytes([e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7]])),
     );
-    out.x
-        .extend(recs.iter().map(|e| u16::from_le_bytes([e[8], e[9]])));
-    out.y
-        .extend(recs.iter().map(|e| u16::from_le_bytes([e[10], e[11]])));
-    out.on.extend(recs.iter().map(|e| e[12] != 0));
+    // x, y and polarity from the record's second 8-byte word: whole-word
+    // loads and shifts, where byte-wise assembly costs an insert per byte.
+    let w1 =
+        |e: &[u8; 16]| u64::from_le_bytes([e[8], e[9], e[10], e[11], e[12], e[13], e[14], e[15]]);
+    out.x.extend(recs.iter().map(|e| w1(e) as u16));
+    out.y.extend(recs.iter().map(|e| (w1(e) >> 16) as u16));
+    out.on.extend(recs.iter().map(|e| (w1(e) >> 32) as u8 != 0));
     let or = |col: &[u16]| col.iter().fold(0u16, |a, &v| a | v);
     or(&out.x[len..]) | or(&out.y[len..])
 }
