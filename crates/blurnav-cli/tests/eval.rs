@@ -131,3 +131,89 @@ fn bad_arguments_are_rejected_by_name() {
     let out = run(&["--resolution", "160by120"]);
     assert!(String::from_utf8_lossy(&out.stderr).contains("160by120"));
 }
+
+/// `blurnav demo --trial N --method M` replays trial N of the benchmark:
+/// the same flight as the row of results.csv, with pictures.
+#[test]
+fn demo_replays_a_benchmark_trial() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("small.toml");
+    std::fs::write(&config, SMALL).unwrap();
+    let bench = dir.path().join("bench");
+    let out = eval(&config, &bench, "2", "events-pinhole");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(bench.join("results.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let row: Vec<&str> = csv
+        .lines()
+        .find(|l| l.starts_with("1,"))
+        .expect("trial 1 in results.csv")
+        .split(',')
+        .collect();
+    let replay = dir.path().join("replay");
+    let out = Command::new(env!("CARGO_BIN_EXE_blurnav"))
+        .args([
+            "demo",
+            "--quiet",
+            "--trial",
+            "1",
+            "--method",
+            "events-pinhole",
+        ])
+        .args(["--resolution", "160x120", "--frames-every", "5", "--config"])
+        .arg(&config)
+        .arg("--out")
+        .arg(&replay)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("(events-pinhole)"));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(replay.join("summary.json")).unwrap())
+            .unwrap();
+    let r = &summary["result"];
+    assert_eq!(r["method"], "events-pinhole");
+    assert_eq!(
+        format!("{:.6}", r["path_length_m"].as_f64().unwrap()),
+        row[col("path_length_m")]
+    );
+    let steps = r["steps"].as_u64().unwrap();
+    assert_eq!(steps.to_string(), row[col("steps")]);
+    assert_eq!(
+        r["success"].as_bool().unwrap().to_string(),
+        row[col("success")]
+    );
+    // A picture every 5 steps, and the last.
+    let frames = std::fs::read_dir(replay.join("frames")).unwrap().count() as u64;
+    assert!(
+        frames >= steps / 5 && frames <= steps / 5 + 2,
+        "{frames} for {steps} steps"
+    );
+    // An unknown method or an absurd trial index is an error naming it.
+    for (args, value) in [
+        (["--trial", "1", "--method", "magic"], "magic"),
+        (["--trial", "123456", "--method", "flow"], "123456"),
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_blurnav"))
+            .args(["demo", "--quiet"])
+            .args(args)
+            .arg("--out")
+            .arg(&replay)
+            .output()
+            .unwrap();
+        assert!(!out.status.success());
+        assert!(
+            String::from_utf8_lossy(&out.stderr).contains(value),
+            "{value}"
+        );
+    }
+}

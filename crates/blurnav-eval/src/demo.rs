@@ -131,18 +131,43 @@ pub fn run_demo(
     out_dir: &Path,
     progress: &mut dyn FnMut(DemoProgress),
 ) -> Result<DemoSummary, EvalError> {
+    config.validate()?;
+    progress(DemoProgress::Setup);
+    let spec = TrialSpec::from_config(config)?;
+    run_demo_trial(config, &spec, Method::Defocus, None, out_dir, progress)
+}
+
+/// [`run_demo`] for any trial and method: for instance one trial of the
+/// benchmark's set (`blurnav_experiments::trial_set`), replayed with
+/// pictures. The flight is the benchmark's own: the same spec, method and
+/// configuration give the same trajectory. `frame_every`: a picture every
+/// that many steps (default: about [`DEMO_FRAME_COUNT`] over the flight).
+pub fn run_demo_trial(
+    config: &BlurnavConfig,
+    spec: &TrialSpec,
+    method: Method,
+    frame_every: Option<usize>,
+    out_dir: &Path,
+    progress: &mut dyn FnMut(DemoProgress),
+) -> Result<DemoSummary, EvalError> {
     let wall = Instant::now();
     config.validate()?;
     let frames_dir = out_dir.join("frames");
     std::fs::create_dir_all(&frames_dir).map_err(|e| io_error(&frames_dir, e))?;
     remove_old_frames(&frames_dir)?;
-    progress(DemoProgress::Setup);
-    let spec = TrialSpec::from_config(config)?;
 
     let rate = config.trial.control_rate_hz;
     let speed = config.perception.forward_speed_mps.max(1e-3);
     let expected_steps = ((spec.straight_line_m() / speed * rate).ceil() as usize).max(1);
-    let every = (expected_steps / DEMO_FRAME_COUNT).max(1);
+    let every = frame_every
+        .unwrap_or(expected_steps / DEMO_FRAME_COUNT)
+        .max(1);
+    // (Asked-for pictures are all written; the default spacing is capped.)
+    let cap = if frame_every.is_some() {
+        usize::MAX
+    } else {
+        2 * DEMO_FRAME_COUNT
+    };
     let mut files = Vec::new();
     let mut observer = |view: &StepView<'_>| -> Result<(), EvalError> {
         let r = view.record;
@@ -154,13 +179,13 @@ pub fn run_demo(
             time_s: r.time_s,
             distance_to_goal_m: (gx - x).hypot(gy - y),
         });
-        if r.step.is_multiple_of(every) && files.len() < 2 * DEMO_FRAME_COUNT {
+        if r.step.is_multiple_of(every) && files.len() < cap {
             files.push(save_triptych(out_dir, &view.snapshot, r)?);
         }
         Ok(())
     };
-    let mut source = map_source(config, Method::Defocus, spec.seed)?;
-    let result = run_trial_with(config, source.as_mut(), &spec, &mut observer)?;
+    let mut source = map_source(config, method, spec.seed)?;
+    let result = run_trial_with(config, source.as_mut(), spec, &mut observer)?;
     progress(DemoProgress::Writing);
     // The last window too (where a collision happened, or the arrival).
     if let Some(last) = result.records.last()
@@ -170,7 +195,7 @@ pub fn run_demo(
     }
 
     let traj_path = out_dir.join("trajectory.png");
-    trajectory_png(&spec, config.trial.goal_radius_m, &[&result], &traj_path)?;
+    trajectory_png(spec, config.trial.goal_radius_m, &[&result], &traj_path)?;
     files.push("trajectory.png".to_owned());
     files.push("summary.json".to_owned());
     files.sort();

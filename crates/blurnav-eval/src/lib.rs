@@ -33,7 +33,7 @@ pub use baseline::{FlowSource, GtDepthSource};
 pub use config::{BlurnavConfig, TrialConfig, WindowStart};
 pub use demo::{
     DEMO_FRAME_COUNT, DemoProgress, DemoResult, DemoSummary, DemoTiming, percentile_sorted,
-    run_demo,
+    run_demo, run_demo_trial,
 };
 pub use error::EvalError;
 pub use method::{

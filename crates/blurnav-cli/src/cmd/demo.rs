@@ -1,10 +1,12 @@
 //! `blurnav demo`: fly one closed-loop defocus trial through the default
-//! forest, show progress, print the summary, write pictures.
+//! forest (or replay one trial of the benchmark with any method), show
+//! progress, print the summary, write pictures.
 
 use std::path::PathBuf;
 
 use anyhow::Context;
-use blurnav_eval::{BlurnavConfig, DemoProgress, Outcome, run_demo};
+use blurnav_eval::{DemoProgress, Method, Outcome, run_demo, run_demo_trial};
+use blurnav_experiments::{Density, TrialSetConfig, trial_set};
 use indicatif::{ProgressBar, ProgressStyle};
 
 /// Arguments.
@@ -18,8 +20,28 @@ pub struct Args {
     #[arg(long, value_name = "DIR", default_value = "out/demo")]
     pub out: PathBuf,
     /// Override `trial.seed` (the forest and the sensor noise).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "trial")]
     pub seed: Option<u64>,
+    /// Replay trial N of `blurnav eval`'s trial set (the index in its
+    /// results.csv) instead of the demo trial: the same forest, start, goal
+    /// and sensor seed, so the same flight.
+    #[arg(long, value_name = "N")]
+    pub trial: Option<usize>,
+    /// With `--trial`: the trial set's seed, as `blurnav eval --seed`.
+    #[arg(long, value_name = "SEED", requires = "trial", default_value_t = TrialSetConfig::default().seed)]
+    pub set_seed: u64,
+    /// With `--trial`: the density level, as `blurnav eval --density`.
+    #[arg(long, requires = "trial", default_value = "medium")]
+    pub density: String,
+    /// Method to fly (default defocus), as in `blurnav eval --methods`.
+    #[arg(long, default_value = "defocus")]
+    pub method: String,
+    /// A picture every N steps (default: about 24 over the flight).
+    #[arg(long, value_name = "N")]
+    pub frames_every: Option<usize>,
+    /// Camera resolution WxH on the same sensor (default: the config's).
+    #[arg(long, value_name = "WxH")]
+    pub resolution: Option<String>,
     /// No progress bar (for scripts and tests).
     #[arg(long)]
     pub quiet: bool,
@@ -27,13 +49,31 @@ pub struct Args {
 
 /// Run the subcommand.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let mut config = match &args.config {
-        Some(path) => BlurnavConfig::load(path)?,
-        None => BlurnavConfig::default(),
-    };
+    let mut config = super::experiment_config(args.config.as_deref(), args.resolution.as_deref())?;
     if let Some(seed) = args.seed {
         config.trial.seed = seed;
     }
+    let method: Method = args.method.trim().parse()?;
+    // The benchmark's trial when one is named (its set is fixed by the
+    // seed, forest count and density: the default set of `blurnav eval`).
+    let spec = match args.trial {
+        Some(index) => {
+            // (The set is built up to the trial: keep that bounded.)
+            anyhow::ensure!(index < 10_000, "--trial {index}: at most 9999");
+            let density: Density = args.density.trim().parse()?;
+            let set = TrialSetConfig {
+                trials: TrialSetConfig::default().trials.max(index + 1),
+                seed: args.set_seed,
+                ..TrialSetConfig::default()
+            };
+            let case = trial_set(&config, &set, density)?
+                .into_iter()
+                .nth(index)
+                .with_context(|| format!("--trial {index}: no such trial"))?;
+            Some(case.spec)
+        }
+        None => None,
+    };
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {
@@ -61,8 +101,24 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         DemoProgress::Writing => bar.set_message("writing pictures"),
     };
-    let summary = run_demo(&config, &args.out, &mut progress)
-        .with_context(|| format!("demo into {}", args.out.display()))?;
+    let summary = match (&spec, method, args.frames_every) {
+        (None, Method::Defocus, None) => run_demo(&config, &args.out, &mut progress),
+        _ => {
+            let spec = match spec {
+                Some(s) => s,
+                None => blurnav_eval::TrialSpec::from_config(&config)?,
+            };
+            run_demo_trial(
+                &config,
+                &spec,
+                method,
+                args.frames_every,
+                &args.out,
+                &mut progress,
+            )
+        }
+    }
+    .with_context(|| format!("demo into {}", args.out.display()))?;
     bar.finish_and_clear();
 
     let r = &summary.result;
@@ -83,7 +139,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ),
     };
     println!(
-        "blurnav demo: {} ({how})",
+        "blurnav demo ({}): {} ({how})",
+        r.method,
         if r.success { "SUCCESS" } else { "FAILURE" }
     );
     println!(
