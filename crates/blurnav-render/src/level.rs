@@ -22,7 +22,7 @@
 use blurnav_core::DVec3;
 
 use crate::dof::{max32, min32};
-use crate::texture::{MipTexture, log2_approx32};
+use crate::texture::{MipTexture, for_each_run, log2_approx32};
 use crate::trace::{ColumnFrame, SceneGeom};
 
 /// Per sample column data of a level view, structure of arrays.
@@ -356,15 +356,13 @@ impl LevelColumns {
             self.bv0.get(cols.clone()),
             self.bv1.get(cols.clone()),
         ) {
-            let (col_v, col_lod, bias) = (&mut s.col_v, &mut s.col_lod, view.bias);
-            blurnav_core::simd::dispatch(move || {
-                for (k, (v, lod)) in col_v.iter_mut().zip(col_lod.iter_mut()).enumerate() {
-                    *v = vb[k] - b * t_v[k];
-                    let av = av0[k] + b * av1[k];
-                    let bv = bv0[k] + b * bv1[k];
-                    *lod = footprint_lod32(au[k] * au[k] + av * av, bu[k] * bu[k] + bv * bv) + bias;
-                }
-            });
+            for (k, (v, lod)) in s.col_v.iter_mut().zip(s.col_lod.iter_mut()).enumerate() {
+                *v = vb[k] - b * t_v[k];
+                let av = av0[k] + b * av1[k];
+                let bv = bv0[k] + b * bv1[k];
+                *lod =
+                    footprint_lod32(au[k] * au[k] + av * av, bu[k] * bu[k] + bv * bv) + view.bias;
+            }
         }
         let (Some(u_m), Some(irr), Some(mat)) = (
             self.u_m.get(cols.clone()),
@@ -398,25 +396,20 @@ impl LevelColumns {
             smat[k] = if plane { plane_mat } else { mat[k] };
         }
         // Then the lookups, one call per run of samples on one material.
-        let mut k = 0;
-        while k < n {
-            let m = smat[k];
-            let mut e = k + 1;
-            while e < n && smat[e] == m {
-                e += 1;
-            }
-            match textures.get(m as usize) {
+        for_each_run(
+            n,
+            |k| smat[k],
+            |r, m| match textures.get(m as usize) {
                 Some(tex) => tex.sample32_row(
-                    &pu[k..e],
-                    &pv[k..e],
-                    &plod[k..e],
-                    &pirr[k..e],
-                    &mut lum_out[k..e],
+                    &pu[r.clone()],
+                    &pv[r.clone()],
+                    &plod[r.clone()],
+                    &pirr[r.clone()],
+                    &mut lum_out[r],
                 ),
-                None => lum_out[k..e].fill(0.0),
-            }
-            k = e;
-        }
+                None => lum_out[r].fill(0.0),
+            },
+        );
     }
 }
 

@@ -234,9 +234,7 @@ impl MipTexture {
     /// tile or to a tile-aligned origin.
     #[inline(always)]
     pub fn sample32(&self, u_m: f32, v_m: f32, lod: f32) -> f32 {
-        let max_level = (self.level32.len() - 1) as f32;
-        let lod = if lod > 0.0 { lod } else { 0.0 };
-        let lod = if lod < max_level { lod } else { max_level };
+        let lod = clamp_lod(lod, (self.level32.len() - 1) as f32);
         let l0 = lod as i32 as usize; // 0 ≤ lod: truncation is floor
         let frac = lod - l0 as f32;
         let Some(level) = self.level32.get(l0) else {
@@ -270,45 +268,61 @@ impl MipTexture {
             .min(lod.len())
             .min(irr.len())
             .min(out.len());
-        let (u, v, lod, irr, out) = (&u[..n], &v[..n], &lod[..n], &irr[..n], &mut out[..n]);
         let top = self.level32.len().saturating_sub(1);
         let max_level = top as f32;
-        let clamp = move |lod: f32| {
-            let lod = if lod > 0.0 { lod } else { 0.0 };
-            if lod < max_level { lod } else { max_level }
-        };
-        let mut k = 0;
-        while k < n {
-            let l0 = clamp(lod[k]) as i32 as usize;
-            let mut e = k + 1;
-            while e < n && clamp(lod[e]) as i32 as usize == l0 {
-                e += 1;
-            }
-            let (Some(a), Some(b)) = (self.level32.get(l0), self.level32.get((l0 + 1).min(top)))
-            else {
-                out[k..e].fill(0.0);
-                k = e;
-                continue;
-            };
-            let (us, vs, ls, is, os) = (&u[k..e], &v[k..e], &lod[k..e], &irr[k..e], &mut out[k..e]);
-            if let (Some(a), Some(b)) = (a.view(), b.view()) {
-                let l0f = l0 as f32;
-                blurnav_core::simd::dispatch(move || {
-                    trilinear_run(a, b, l0f, max_level, us, vs, ls, is, os)
-                });
-            } else {
-                for j in 0..os
-                    .len()
-                    .min(us.len())
-                    .min(vs.len())
-                    .min(ls.len())
-                    .min(is.len())
-                {
-                    os[j] = self.sample32(us[j], vs[j], ls[j]) * is[j];
+        let level_of = |k: usize| clamp_lod(lod[k], max_level) as i32 as usize;
+        for_each_run(n, level_of, |r, l0| {
+            let (us, vs, ls, is) = (
+                &u[r.clone()],
+                &v[r.clone()],
+                &lod[r.clone()],
+                &irr[r.clone()],
+            );
+            let os = &mut out[r];
+            let views = self
+                .level32
+                .get(l0)
+                .zip(self.level32.get((l0 + 1).min(top)));
+            match views.and_then(|(a, b)| a.view().zip(b.view())) {
+                Some((a, b)) => blurnav_core::simd::dispatch(move || {
+                    trilinear_run(a, b, l0 as f32, max_level, us, vs, ls, is, os)
+                }),
+                // Not a power of two (or no levels): lookup by lookup.
+                None => {
+                    let lookups = us.iter().zip(vs).zip(ls).zip(is);
+                    for (o, (((&u, &v), &l), &i)) in os.iter_mut().zip(lookups) {
+                        *o = self.sample32(u, v, l) * i;
+                    }
                 }
             }
-            k = e;
+        });
+    }
+}
+
+/// `lod` clamped into the pyramid's levels `[0, max_level]`.
+#[inline(always)]
+fn clamp_lod(lod: f32, max_level: f32) -> f32 {
+    let lod = if lod > 0.0 { lod } else { 0.0 };
+    if lod < max_level { lod } else { max_level }
+}
+
+/// Call `f(range, key)` for each maximal run of consecutive indices in
+/// `0..n` that share `key(i)`, in order.
+#[inline(always)]
+pub(crate) fn for_each_run<K: PartialEq + Copy>(
+    n: usize,
+    key: impl Fn(usize) -> K,
+    mut f: impl FnMut(std::ops::Range<usize>, K),
+) {
+    let mut k = 0;
+    while k < n {
+        let here = key(k);
+        let mut e = k + 1;
+        while e < n && key(e) == here {
+            e += 1;
         }
+        f(k..e, here);
+        k = e;
     }
 }
 
@@ -329,6 +343,9 @@ fn trilinear_run(
     is: &[f32],
     out: &mut [f32],
 ) {
+    // Indexed over one length, not zipped: with iterators the compiler
+    // no longer proves the texel loads independent of the stores, and the
+    // loop stays scalar (1 ms more per frame).
     let n = out
         .len()
         .min(us.len())
@@ -336,9 +353,7 @@ fn trilinear_run(
         .min(ls.len())
         .min(is.len());
     for j in 0..n {
-        let lod = if ls[j] > 0.0 { ls[j] } else { 0.0 };
-        let lod = if lod < max_level { lod } else { max_level };
-        let frac = lod - l0f;
+        let frac = clamp_lod(ls[j], max_level) - l0f;
         let ta = a.bilinear(us[j], vs[j]);
         let tb = b.bilinear(us[j], vs[j]);
         // At the top level `b` is `a` and `frac` is 0.
@@ -430,6 +445,9 @@ impl Level32 {
 
     /// This level as a [`Pow2View`] (`None` unless `pow2`).
     fn view(&self) -> Option<Pow2View<'_>> {
+        if !self.pow2 {
+            return None;
+        }
         let s = self.stride;
         // Indices `i` with `i + s + 1` inside the data.
         let n = self.data.len().checked_sub(s + 1).filter(|&n| n > 0)?;
@@ -444,7 +462,6 @@ impl Level32 {
             stride: s,
             last: n - 1,
         })
-        .filter(|_| self.pow2)
     }
 
     #[inline(always)]

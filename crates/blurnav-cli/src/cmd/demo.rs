@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use blurnav_eval::{DemoProgress, Method, Outcome, run_demo, run_demo_trial};
+use blurnav_eval::{DemoProgress, Method, Outcome, TrialSpec, run_demo_trial};
 use blurnav_experiments::{Density, TrialSetConfig, trial_set};
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -54,26 +54,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         config.trial.seed = seed;
     }
     let method: Method = args.method.trim().parse()?;
-    // The benchmark's trial when one is named (its set is fixed by the
-    // seed, forest count and density: the default set of `blurnav eval`).
-    let spec = match args.trial {
-        Some(index) => {
-            // (The set is built up to the trial: keep that bounded.)
-            anyhow::ensure!(index < 10_000, "--trial {index}: at most 9999");
-            let density: Density = args.density.trim().parse()?;
-            let set = TrialSetConfig {
-                trials: TrialSetConfig::default().trials.max(index + 1),
-                seed: args.set_seed,
-                ..TrialSetConfig::default()
-            };
-            let case = trial_set(&config, &set, density)?
-                .into_iter()
-                .nth(index)
-                .with_context(|| format!("--trial {index}: no such trial"))?;
-            Some(case.spec)
-        }
-        None => None,
-    };
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {
@@ -101,23 +81,35 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         DemoProgress::Writing => bar.set_message("writing pictures"),
     };
-    let summary = match (&spec, method, args.frames_every) {
-        (None, Method::Defocus, None) => run_demo(&config, &args.out, &mut progress),
-        _ => {
-            let spec = match spec {
-                Some(s) => s,
-                None => blurnav_eval::TrialSpec::from_config(&config)?,
+    progress(DemoProgress::Setup);
+    // The benchmark's trial when one is named (its set is fixed by the
+    // seed, forest count and density: the default set of `blurnav eval`).
+    let spec = match args.trial {
+        Some(index) => {
+            // (The set is built up to the trial: keep that bounded.)
+            anyhow::ensure!(index < 10_000, "--trial {index}: at most 9999");
+            let density: Density = args.density.trim().parse()?;
+            let set = TrialSetConfig {
+                trials: TrialSetConfig::default().trials.max(index + 1),
+                seed: args.set_seed,
+                ..TrialSetConfig::default()
             };
-            run_demo_trial(
-                &config,
-                &spec,
-                method,
-                args.frames_every,
-                &args.out,
-                &mut progress,
-            )
+            let case = trial_set(&config, &set, density)?
+                .into_iter()
+                .nth(index)
+                .with_context(|| format!("--trial {index}: no such trial"))?;
+            case.spec
         }
-    }
+        None => TrialSpec::from_config(&config)?,
+    };
+    let summary = run_demo_trial(
+        &config,
+        &spec,
+        method,
+        args.frames_every,
+        &args.out,
+        &mut progress,
+    )
     .with_context(|| format!("demo into {}", args.out.display()))?;
     bar.finish_and_clear();
 
