@@ -465,7 +465,7 @@ fn gather_general(
     let pad = cap.ceil() as usize + 2;
     let stride = w + 2 * pad + 1;
     // Taps reach |dy| ≤ cap + 1.5 and |dx| ≤ cap + ½ plus the lane padding.
-    s.dist.ensure(cap.ceil() as usize + 2 + LANES);
+    s.dist.ensure(cap.ceil() as usize + 2 + LANES + G);
     let (tx, ty) = (w.div_ceil(TILE), h.div_ceil(TILE));
     s.acc.resize(h * stride, 0.0);
     s.val.resize(h * stride, 0.0);
@@ -574,49 +574,72 @@ fn gather_general(
     let tolerance_px = model.tolerance_px;
     let (tile_rmax, tile_rmin, tile_gap) = (&s.tile_rmax, &s.tile_rmin, &s.tile_gap);
     let (tile_zmin, tile_zmax) = (&s.tile_zmin, &s.tile_zmax);
-    s.tile_plan
-        .par_chunks_mut(tx)
-        .enumerate()
-        .for_each(|(j, plan_row)| {
-            let j = j as isize;
-            for (i, slot) in plan_row.iter_mut().enumerate() {
-                let i = i as isize;
-                let own = (j as usize) * tx + i as usize;
-                let mut rmax = tile_rmax[own];
-                let mut rmin = tile_rmin[own];
-                // Nearest depth among the blurred samples that can reach.
-                let mut blurred_zmin = f32::INFINITY;
-                for dj in -reach_tiles..=reach_tiles {
-                    let jj = j + dj;
-                    if jj < 0 || jj >= ty as isize {
-                        continue;
-                    }
-                    for di in -reach_tiles..=reach_tiles {
-                        let ii = i + di;
-                        if ii < 0 || ii >= tx as isize {
+    // For each tile: the extreme radii and the nearest blurred depth among
+    // the tiles whose samples can reach it (`tile_rmax + 1 ≥ gap`). Swept
+    // offset by offset over whole rows of tiles, so the inner loop is a
+    // branch-free select over contiguous tiles and vectorises (tile by
+    // tile over the neighbourhood it stayed scalar, ~2 ms a frame); min
+    // and max do not depend on the order, so the plans are the same.
+    let reach_limit = global_max + 1.0;
+    s.tile_plan.par_chunks_mut(tx).enumerate().for_each_init(
+        || (vec![0.0f32; tx], vec![0.0f32; tx], vec![0.0f32; tx]),
+        |(rmax, rmin, bzmin), (j, plan_row)| {
+            blurnav_core::simd::dispatch(
+                #[inline(always)]
+                || {
+                    let own = j * tx..(j + 1) * tx;
+                    rmax.copy_from_slice(&tile_rmax[own.clone()]);
+                    rmin.copy_from_slice(&tile_rmin[own.clone()]);
+                    bzmin.fill(f32::INFINITY);
+                    for dj in -reach_tiles..=reach_tiles {
+                        let jj = j as isize + dj;
+                        if jj < 0 || jj >= ty as isize {
                             continue;
                         }
-                        let k = jj as usize * tx + ii as usize;
-                        let gap = tile_gap[dj.unsigned_abs() * span + di.unsigned_abs()];
-                        if tile_rmax[k] + 1.0 >= gap {
-                            rmax = rmax.max(tile_rmax[k]);
-                            rmin = rmin.min(tile_rmin[k]);
-                            if tile_rmax[k] > 0.5 {
-                                blurred_zmin = blurred_zmin.min(tile_zmin[k]);
+                        let row = jj as usize * tx..(jj as usize + 1) * tx;
+                        let (src_hi, src_lo, src_z) = (
+                            &tile_rmax[row.clone()],
+                            &tile_rmin[row.clone()],
+                            &tile_zmin[row],
+                        );
+                        for di in -reach_tiles..=reach_tiles {
+                            let gap = tile_gap[dj.unsigned_abs() * span + di.unsigned_abs()];
+                            if gap > reach_limit || di.unsigned_abs() >= tx {
+                                continue;
                             }
+                            // Target tiles i with source i + di inside the row.
+                            let n = tx - di.unsigned_abs();
+                            let (t0, s0) = if di < 0 {
+                                (di.unsigned_abs(), 0)
+                            } else {
+                                (0, di as usize)
+                            };
+                            reach_sweep(
+                                &mut rmax[t0..t0 + n],
+                                &mut rmin[t0..t0 + n],
+                                &mut bzmin[t0..t0 + n],
+                                &src_hi[s0..s0 + n],
+                                &src_lo[s0..s0 + n],
+                                &src_z[s0..s0 + n],
+                                gap,
+                            );
                         }
                     }
-                }
-                let plan = if rmax - rmin <= tolerance_px {
-                    Plan::Smooth
-                } else if tile_rmax[own] <= 0.5 && blurred_zmin * FRONT_RATIO > tile_zmax[own] {
-                    Plan::Copy
-                } else {
-                    Plan::Occlusion
-                };
-                *slot = (rmax, plan);
-            }
-        });
+                    for (i, slot) in plan_row.iter_mut().enumerate() {
+                        let own = j * tx + i;
+                        let plan = if rmax[i] - rmin[i] <= tolerance_px {
+                            Plan::Smooth
+                        } else if tile_rmax[own] <= 0.5 && bzmin[i] * FRONT_RATIO > tile_zmax[own] {
+                            Plan::Copy
+                        } else {
+                            Plan::Occlusion
+                        };
+                        *slot = (rmax[i], plan);
+                    }
+                },
+            )
+        },
+    );
     let rows = PrefixRows {
         acc: &s.acc,
         val: &s.val,
@@ -626,6 +649,13 @@ fn gather_general(
         height: h,
     };
     let (inv_area, plan, radius, dist) = (&s.inv_area, &s.tile_plan, &s.radius, &s.dist);
+    let occlusion = OcclusionInputs {
+        sharp,
+        depth,
+        radius,
+        inv_area,
+        dist,
+    };
     out.data
         .par_chunks_mut(w)
         .zip(sharp.data.par_chunks(w))
@@ -642,17 +672,15 @@ fn gather_general(
                             if plan == Plan::Copy {
                                 o.copy_from_slice(v);
                             } else if plan == Plan::Occlusion {
-                                for (l, o) in o.iter_mut().enumerate() {
-                                    *o = disc_occlusion(
-                                        sharp,
-                                        depth,
-                                        radius,
-                                        inv_area,
-                                        dist,
-                                        reach,
-                                        x0 + l,
-                                        y,
-                                    );
+                                if let Ok(o) = <&mut [f32; G]>::try_from(&mut *o) {
+                                    disc_occlusion(&occlusion, reach, x0, y, o);
+                                } else {
+                                    // The image's last, partial tile.
+                                    for (l, o) in o.iter_mut().enumerate() {
+                                        let mut one = [0.0];
+                                        disc_occlusion(&occlusion, reach, x0 + l, y, &mut one);
+                                        *o = one[0];
+                                    }
                                 }
                             } else if r.iter().all(|&r| r <= 0.5) {
                                 // The disc of radius ½ is the pixel itself.
@@ -709,6 +737,40 @@ fn gather_general(
         });
 }
 
+/// One neighbour offset of the tile plan: fold the source tiles whose
+/// samples reach `gap` pixels (`src_hi + 1 ≥ gap`) into the targets'
+/// extreme radii and, for blurred sources, nearest depth.
+#[inline(always)]
+fn reach_sweep(
+    rmax: &mut [f32],
+    rmin: &mut [f32],
+    bzmin: &mut [f32],
+    src_hi: &[f32],
+    src_lo: &[f32],
+    src_z: &[f32],
+    gap: f32,
+) {
+    let n = rmax.len();
+    let (rmin, bzmin, src_hi, src_lo, src_z) = (
+        &mut rmin[..n],
+        &mut bzmin[..n],
+        &src_hi[..n],
+        &src_lo[..n],
+        &src_z[..n],
+    );
+    for i in 0..n {
+        let (hi, lo, z) = (src_hi[i], src_lo[i], src_z[i]);
+        let reaches = hi + 1.0 >= gap;
+        rmax[i] = if reaches { max32(rmax[i], hi) } else { rmax[i] };
+        rmin[i] = if reaches { min32(rmin[i], lo) } else { rmin[i] };
+        bzmin[i] = if reaches && hi > 0.5 {
+            min32(bzmin[i], z)
+        } else {
+            bzmin[i]
+        };
+    }
+}
+
 /// Pixels per group of the vectorised smooth disc (one tile row).
 const G: usize = TILE;
 
@@ -758,6 +820,15 @@ fn chord_ends(hw: f32) -> (f32, f32) {
     let d = 0.5 - hw;
     let m = floor_small(d);
     (m, d - m)
+}
+
+/// A whole-valued `m` with `|m| < 2²²` as an integer, from its bits after
+/// adding 1.5·2²³ (exact, and within one binade, where the bits count
+/// units): unlike `as`, no saturation sequence per value.
+#[inline(always)]
+fn whole_to_isize(m: f32) -> isize {
+    const SHIFT: f32 = 12_582_912.0; // 1.5·2²³
+    ((m + SHIFT).to_bits() as isize) - (SHIFT.to_bits() as isize)
 }
 
 /// `floor(x)` for `−256 < x < 2²²`, in f32 arithmetic only: adding and
@@ -823,7 +894,9 @@ fn disc_smooth_group<const N: usize>(
     y: usize,
     out: &mut [f32; N],
 ) {
-    let rows = r.iter().fold(0usize, |m, &r| m.max((r + 0.5) as usize));
+    // floor is monotone: the floor of the largest is the largest floor
+    // (one conversion instead of one per lane).
+    let rows = (r.iter().fold(0.0f32, |m, &r| max32(m, r)) + 0.5) as usize;
     let r2: [f32; N] = std::array::from_fn(|l| r[l] * r[l]);
     let cx: [f32; N] = std::array::from_fn(|l| (x0 + l) as f32 + 0.5);
     let mut sum = [0.0f32; N];
@@ -838,9 +911,10 @@ fn disc_smooth_group<const N: usize>(
         for l in 0..N {
             (m[l], fa[l]) = chord_ends(hw[l]);
         }
-        let shared = m.iter().all(|&v| v == m[0]);
+        // Branch-free (one vector compare): `all` exits early lane by lane.
+        let shared = m.iter().fold(true, |acc, &v| acc & (v == m[0]));
         // Whole pixels, |m| ≤ cap + 1: the conversions are exact.
-        let m0 = m[0] as isize;
+        let m0 = whole_to_isize(m[0]);
         let rows_here = [
             (t <= y).then(|| y.wrapping_sub(t)),
             (t > 0 && y + t < p.height).then_some(y + t),
@@ -859,7 +933,7 @@ fn disc_smooth_group<const N: usize>(
                     add_chords(&mut sum, aa, va, ab, vb, &fa);
                 }
             } else {
-                let mi: [isize; N] = std::array::from_fn(|l| m[l] as isize);
+                let mi: [isize; N] = std::array::from_fn(|l| whole_to_isize(m[l]));
                 let aa = std::array::from_fn(|l| p.acc[(base + l).wrapping_add_signed(mi[l])]);
                 let va = std::array::from_fn(|l| p.val[(base + l).wrapping_add_signed(mi[l])]);
                 let ab = std::array::from_fn(|l| p.acc[(base + l).wrapping_add_signed(-mi[l])]);
@@ -916,124 +990,149 @@ pub(crate) fn min32(a: f32, b: f32) -> f32 {
     if a < b { a } else { b }
 }
 
-/// Occlusion-aware scatter-as-gather over the window of radius `reach`.
+/// What the occlusion-aware gather reads: the frame and the per-pixel
+/// tables of the prepass.
+struct OcclusionInputs<'a> {
+    sharp: &'a Image<f32>,
+    depth: &'a Image<f32>,
+    radius: &'a Image<f32>,
+    inv_area: &'a [f32],
+    dist: &'a DistTable,
+}
+
+/// Accumulators of one pixel's occlusion gather: `LANES` partial sums of
+/// each of [`tap`]'s seven quantities.
+type TapLanes = [[f32; LANES]; 7];
+
+/// Occlusion-aware scatter-as-gather of the `N` pixels `x0..x0 + N` of row
+/// `y` (one tile row) over the window of radius `reach`. The pixels share
+/// each window row's set-up and sample loads (per pixel, those were most
+/// of the time: 4 at once took the f/1.6 frame from 20.6 to 16.9 ms); each
+/// keeps its own taps (distance, layer tests, weights). Taps of the shared
+/// row outside a pixel's own window weigh exactly 0.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn disc_occlusion(
-    sharp: &Image<f32>,
-    depth: &Image<f32>,
-    radius: &Image<f32>,
-    inv_area: &[f32],
-    dist: &DistTable,
+fn disc_occlusion<const N: usize>(
+    inp: &OcclusionInputs<'_>,
     reach: f32,
-    x: usize,
+    x0: usize,
     y: usize,
-) -> f32 {
-    let (w, h) = (sharp.width, sharp.height);
-    let i = y * w + x;
-    let (rp, zp) = (radius.data[i], depth.data[i]);
-    let zlim = FRONT_RATIO * zp;
+    out: &mut [f32; N],
+) {
+    let (w, h) = (inp.sharp.width, inp.sharp.height);
+    let i0 = y * w + x0;
+    let rp: [f32; N] = std::array::from_fn(|l| inp.radius.data[i0 + l]);
+    let zp: [f32; N] = std::array::from_fn(|l| inp.depth.data[i0 + l]);
+    let zlim: [f32; N] = std::array::from_fn(|l| FRONT_RATIO * zp[l]);
+    let zfar: [f32; N] = std::array::from_fn(|l| zp[l] / FRONT_RATIO);
     let rw = (reach + 0.5).ceil() as isize;
     // Every sample that can reach p has r_q ≤ reach (the tile plan), so a
     // tap farther than reach + ½ weighs exactly 0: rows are clipped to that
-    // disc, then padded to whole lanes (the padding taps weigh 0 too).
+    // disc around the group, then padded to whole lanes (the padding taps
+    // weigh 0 too).
     let reach2 = (reach + 0.5) * (reach + 0.5);
-    let zfar = zp / FRONT_RATIO;
     // Structure-of-arrays lanes of eight so the compiler vectorises the
     // taps (one scalar accumulator would serialise them); the order of
     // additions is fixed, so results stay bit-reproducible.
-    let mut acc = [0.0f32; 7];
-    let mut l_wf = [0.0f32; LANES];
-    let mut l_cf = [0.0f32; LANES];
-    let mut l_ws = [0.0f32; LANES];
-    let mut l_cs = [0.0f32; LANES];
-    let mut l_wb = [0.0f32; LANES];
-    let mut l_cb = [0.0f32; LANES];
-    let mut l_in = [0.0f32; LANES];
-    let mut offs = [0.0f32; LANES];
-    for (l, o) in offs.iter_mut().enumerate() {
-        *o = l as f32;
-    }
+    let mut lanes = [[[0.0f32; LANES]; 7]; N];
+    let mut acc = [[0.0f32; 7]; N];
     for dy in -rw..=rw {
         let yy = y as isize + dy;
         if yy < 0 || yy >= h as isize {
             continue;
         }
-        let base = yy as usize * w;
         let dy2 = (dy * dy) as f32;
         if dy2 > reach2 {
             continue;
         }
         let half = (reach2 - dy2).sqrt() as usize; // ≥ 0: truncation is floor
-        let x0 = x.saturating_sub(half);
-        let x1 = (x + half).min(w - 1);
-        let pad = (LANES - (x1 - x0 + 1) % LANES) % LANES;
-        let right = pad.min(w - 1 - x1);
-        let (x0, x1) = (x0.saturating_sub(pad - right), x1 + right);
-        let cs = &sharp.data[base + x0..=base + x1];
-        let zs = &depth.data[base + x0..=base + x1];
-        let rs = &radius.data[base + x0..=base + x1];
-        let ia = &inv_area[base + x0..=base + x1];
-        let dx0 = x0 as f32 - x as f32;
+        let lo = x0.saturating_sub(half);
+        let hi = (x0 + N - 1 + half).min(w - 1);
+        let pad = (LANES - (hi - lo + 1) % LANES) % LANES;
+        let right = pad.min(w - 1 - hi);
+        let (lo, hi) = (lo.saturating_sub(pad - right), hi + right);
+        let base = yy as usize * w;
+        let cs = &inp.sharp.data[base + lo..=base + hi];
+        let zs = &inp.depth.data[base + lo..=base + hi];
+        let rs = &inp.radius.data[base + lo..=base + hi];
+        let ia = &inp.inv_area[base + lo..=base + hi];
         let mut chunks = cs
             .chunks_exact(LANES)
             .zip(zs.chunks_exact(LANES))
             .zip(rs.chunks_exact(LANES).zip(ia.chunks_exact(LANES)));
         let mut k = 0usize;
         for ((c8, z8), (r8, a8)) in chunks.by_ref() {
-            let Some(d8) = dist.lanes(x0 as isize - x as isize + k as isize, dy) else {
-                break; // (cannot happen: the table covers every tap)
+            let (Ok(c8), Ok(z8), Ok(r8), Ok(a8)) = (
+                <&[f32; LANES]>::try_from(c8),
+                <&[f32; LANES]>::try_from(z8),
+                <&[f32; LANES]>::try_from(r8),
+                <&[f32; LANES]>::try_from(a8),
+            ) else {
+                break; // (cannot happen: exact chunks)
             };
-            for l in 0..LANES {
-                let d = d8[l];
-                let (c, z, r, a) = (c8[l], z8[l], r8[l], a8[l]);
-                let front = if z < zlim { 1.0f32 } else { 0.0 };
-                let behind = if z > zfar { 1.0f32 } else { 0.0 };
-                let same = 1.0 - front - behind;
-                let own = (r - d + 0.5).clamp(0.0, 1.0) * a;
-                let within_p = (rp - d + 0.5).clamp(0.0, 1.0);
-                let wf = own * front;
-                let ws = own * same;
-                let wb = within_p * behind;
-                l_wf[l] += wf;
-                l_cf[l] += wf * c;
-                l_ws[l] += ws;
-                l_cs[l] += ws * c;
-                l_wb[l] += wb;
-                l_cb[l] += wb * c;
-                l_in[l] += within_p;
+            for l in 0..N {
+                let dx_first = (lo + k) as isize - (x0 + l) as isize;
+                // (Always found: the table covers every tap of the window.)
+                if let Some(d8) = inp.dist.lanes(dx_first, dy) {
+                    let (p, q) = (rp[l], (zlim[l], zfar[l]));
+                    taps(&mut lanes[l], [d8, c8, z8, r8, a8], p, q);
+                }
             }
             k += LANES;
         }
-        let rest = cs.len() - k;
-        for j in 0..rest {
-            let dx = dx0 + (k + j) as f32;
-            let t = tap(
-                (dx * dx + dy2).sqrt(),
-                cs[k + j],
-                zs[k + j],
-                rs[k + j],
-                ia[k + j],
-                rp,
-                zlim,
-                zfar,
-            );
-            for (a, v) in acc.iter_mut().zip(t) {
-                *a += v;
+        // A row clipped at both image edges can leave a partial chunk.
+        for j in k..cs.len() {
+            for l in 0..N {
+                let dx = (lo + j) as f32 - (x0 + l) as f32;
+                let d = (dx * dx + dy2).sqrt();
+                let t = tap(d, cs[j], zs[j], rs[j], ia[j], rp[l], zlim[l], zfar[l]);
+                for (a, v) in acc[l].iter_mut().zip(t) {
+                    *a += v;
+                }
             }
         }
     }
-    for (a, lane) in acc
-        .iter_mut()
-        .zip([&l_wf, &l_cf, &l_ws, &l_cs, &l_wb, &l_cb, &l_in])
-    {
-        *a += lane.iter().sum::<f32>();
+    for l in 0..N {
+        for (a, lane) in acc[l].iter_mut().zip(&lanes[l]) {
+            *a += lane.iter().sum::<f32>();
+        }
+        out[l] = composite(acc[l], inp.inv_area[i0 + l], inp.sharp.data[i0 + l]);
     }
+}
+
+/// One chunk of `LANES` taps of a pixel of radius `rp` and layer limits
+/// `(zlim, zfar)`: `[distance, value, depth, radius, 1/area]` per tap.
+#[inline(always)]
+fn taps(acc: &mut TapLanes, q: [&[f32; LANES]; 5], rp: f32, (zlim, zfar): (f32, f32)) {
+    let [d8, c8, z8, r8, a8] = q;
+    let [l_wf, l_cf, l_ws, l_cs, l_wb, l_cb, l_in] = acc;
+    for l in 0..LANES {
+        let (d, c, z, r, a) = (d8[l], c8[l], z8[l], r8[l], a8[l]);
+        let front = if z < zlim { 1.0f32 } else { 0.0 };
+        let behind = if z > zfar { 1.0f32 } else { 0.0 };
+        let same = 1.0 - front - behind;
+        let own = (r - d + 0.5).clamp(0.0, 1.0) * a;
+        let within_p = (rp - d + 0.5).clamp(0.0, 1.0);
+        let wf = own * front;
+        let ws = own * same;
+        let wb = within_p * behind;
+        l_wf[l] += wf;
+        l_cf[l] += wf * c;
+        l_ws[l] += ws;
+        l_cs[l] += ws * c;
+        l_wb[l] += wb;
+        l_cb[l] += wb * c;
+        l_in[l] += within_p;
+    }
+}
+
+/// A pixel's value from its gathered sums `[front w, front w·c, same w,
+/// same w·c, behind w, behind w·c, coverage]`, its 1/area and sharp value.
+#[inline(always)]
+fn composite(acc: [f32; 7], inv_area: f32, own: f32) -> f32 {
     let [wf, cf, ws, cs, wb, cb, inside] = acc;
     // Fraction of p's own disc inside the image: coverage sums are
     // relative to it, so layers do not thin out at the image border.
-    let clip = (inside * inv_area[i]).clamp(1e-6, 1.0);
-    let own = sharp.data[i];
+    let clip = (inside * inv_area).clamp(1e-6, 1.0);
     let same = if ws > 0.0 { cs / ws } else { own };
     // The part of p's view its own layer does not fill sees what lies
     // behind it (the background past a blurred silhouette).
@@ -1155,5 +1254,63 @@ mod tests {
         let (_, mut depth, map, _) = frame(0.68);
         depth.data[5] = 0.1;
         assert!(!small_blur_everywhere(&depth, &model(&map, 0.68)));
+    }
+
+    /// The occlusion gather of a tile row (pixels sharing the window rows)
+    /// equals the gather pixel by pixel, up to the order of the f32
+    /// additions, on a frame of depth steps (near trunks before a far
+    /// wall: every layer case occurs).
+    #[test]
+    fn occlusion_gather_of_a_tile_row_equals_pixel_by_pixel() {
+        let (sharp, mut depth, map, k) = frame(9.29);
+        let (w, h) = (sharp.width, sharp.height);
+        for (i, z) in depth.data.iter_mut().enumerate() {
+            let x = i % w;
+            *z = match (x / 7) % 3 {
+                0 => 0.8,
+                1 => 1.5,
+                _ => 9.0,
+            };
+        }
+        let m = model(&map, k);
+        let (k_inf, z_f) = (k as f32, m.focus_distance_m as f32);
+        let mut radius = Image::new(w, h, 0.5f32);
+        for (r, &z) in radius.data.iter_mut().zip(&depth.data) {
+            *r = m.gather_radius32(coc32(k_inf, z_f, z));
+        }
+        let inv_area: Vec<f32> = radius
+            .data
+            .iter()
+            .map(|&r| 1.0 / max32(std::f32::consts::PI * r * r, 1.0))
+            .collect();
+        let reach = radius.data.iter().copied().fold(0.5f32, max32);
+        let mut dist = DistTable::default();
+        dist.ensure(reach.ceil() as usize + 2 + LANES + G);
+        let inp = OcclusionInputs {
+            sharp: &sharp,
+            depth: &depth,
+            radius: &radius,
+            inv_area: &inv_area,
+            dist: &dist,
+        };
+        let mut blurred = 0;
+        for y in 0..h {
+            for x0 in (0..w - G).step_by(G) {
+                let mut row = [0.0f32; G];
+                disc_occlusion(&inp, reach, x0, y, &mut row);
+                for (l, &v) in row.iter().enumerate() {
+                    let mut one = [0.0f32];
+                    disc_occlusion(&inp, reach, x0 + l, y, &mut one);
+                    assert!(
+                        (v - one[0]).abs() <= 1e-5 * one[0].abs().max(1.0),
+                        "pixel ({}, {y}): {v} vs {}",
+                        x0 + l,
+                        one[0]
+                    );
+                    blurred += usize::from((v - sharp.data[y * w + x0 + l]).abs() > 1e-3);
+                }
+            }
+        }
+        assert!(blurred > w * h / 3, "{blurred} blurred pixels");
     }
 }
