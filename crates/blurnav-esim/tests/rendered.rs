@@ -1,7 +1,10 @@
 //! Emulation on frames from the built-in renderer: the default forest,
 //! flown straight at the default speed (1.5 m/s, 1 m up, heading +x from
-//! near the default start), at a reduced resolution (256×192, same field of
-//! view) to keep the test fast. Window modes against continuous emulation.
+//! near the default start) with the default lens (640×480, f/1.6, focused
+//! at 1.5 m). Window modes against continuous emulation, compared as event
+//! frames binned in 32×32 tiles: the window over which the perception
+//! takes its local variance (DESIGN §5), so the scale at which a
+//! difference between the modes could change what the drone sees.
 
 // Helpers outside test functions: a failed unwrap is a failed test.
 #![allow(clippy::unwrap_used)]
@@ -25,7 +28,8 @@ fn pearson(a: &[f64], b: &[f64]) -> f64 {
     sab / (saa * sbb).sqrt()
 }
 
-fn tile_frame(events: &EventBuffer, w: usize, h: usize, tile: usize) -> Vec<f64> {
+fn tile_frame(events: &EventBuffer, w: usize, h: usize) -> Vec<f64> {
+    let tile = TILE_PX;
     let (tw, th) = (w / tile, h / tile);
     let mut f = vec![0.0; tw * th];
     for e in events.iter() {
@@ -37,14 +41,13 @@ fn tile_frame(events: &EventBuffer, w: usize, h: usize, tile: usize) -> Vec<f64>
     f
 }
 
-/// 256×192 renders of the straight flight: frame at `t_us`.
+/// Side of the tiles the event frames are binned in, px.
+const TILE_PX: usize = 32;
+
+/// Default-lens renders of the straight flight: frame at `t_us`.
 fn flight() -> (usize, usize, impl FnMut(i64) -> Image<f32>) {
-    let lens = ThinLens {
-        width_px: 256,
-        height_px: 192,
-        ..ThinLens::default()
-    };
-    let (w, h) = (256usize, 192usize);
+    let lens = ThinLens::default();
+    let (w, h) = (lens.width_px as usize, lens.height_px as usize);
     let scene = Scene::generate(&ForestParams::default(), 0).unwrap();
     let mut renderer = Renderer::new(&lens, &RenderConfig::default()).unwrap();
     // 1 m in from the default start, where trunks fill the view.
@@ -71,22 +74,23 @@ fn windows() -> Vec<i64> {
 /// the lead-in starts from a random phase (each pixel somewhere in its
 /// threshold interval, as in a sensor that has been running for long)
 /// instead of `reset` (every pixel exactly at its reference, which a
-/// slowly changing pixel keeps for longer than the lead-in). Returns the
-/// simulator at t = 0 and the events of each window.
+/// slowly changing pixel keeps for longer than the lead-in); the number
+/// seeds that phase. Returns the simulator at t = 0 and the events of each
+/// window.
 fn continuous(
     w: usize,
     h: usize,
     frames: &[Image<f32>],
     render_at: &mut impl FnMut(i64) -> Image<f32>,
-    steady_start: bool,
+    steady_start: Option<u64>,
 ) -> (EventSimulator, Vec<EventBuffer>) {
     let mut cont = EventSimulator::new(w, h, &EsimConfig::default(), 1).unwrap();
     let mut scratch = EventBuffer::new();
-    if steady_start {
-        cont.reset_random_phase(&render_at(-200_000), -200_000, 999)
-            .unwrap();
-    } else {
-        cont.reset(&render_at(-200_000), -200_000).unwrap();
+    match steady_start {
+        Some(phase) => cont
+            .reset_random_phase(&render_at(-200_000), -200_000, phase)
+            .unwrap(),
+        None => cont.reset(&render_at(-200_000), -200_000).unwrap(),
     }
     for t_us in (-195_000..=0).step_by(5000) {
         let f = if t_us == 0 {
@@ -112,8 +116,8 @@ fn continuous(
 }
 
 /// Mean events per window of `got` and of `reference`, the mean over
-/// windows of Pearson r of their 8×8-tile event frames, and r of the
-/// 8×8-tile frames accumulated over all windows; printed with `name`.
+/// windows of Pearson r of their tiled event frames, and r of the
+/// tiled frames accumulated over all windows; printed with `name`.
 fn compare(
     name: &str,
     w: usize,
@@ -126,13 +130,13 @@ fn compare(
     let r = reference
         .iter()
         .zip(got)
-        .map(|(a, b)| pearson(&tile_frame(a, w, h, 8), &tile_frame(b, w, h, 8)))
+        .map(|(a, b)| pearson(&tile_frame(a, w, h), &tile_frame(b, w, h)))
         .sum::<f64>()
         / got.len() as f64;
     let accumulate = |bufs: &[EventBuffer]| {
-        let mut acc = vec![0.0; (w / 8) * (h / 8)];
+        let mut acc = vec![0.0; (w / TILE_PX) * (h / TILE_PX)];
         for b in bufs {
-            for (a, v) in acc.iter_mut().zip(tile_frame(b, w, h, 8)) {
+            for (a, v) in acc.iter_mut().zip(tile_frame(b, w, h)) {
                 *a += v;
             }
         }
@@ -145,7 +149,7 @@ fn compare(
     );
     println!(
         "rendered flight, {name}: mean per 1 ms window {mg:.0} vs {mr:.0} ({:+.1} %), \
-         r(8×8 tiles, per window) {r:.3}, r(8×8 tiles, all windows) {r_acc:.3}",
+         r(tiles, per window) {r:.3}, r(tiles, all windows) {r_acc:.3}",
         100.0 * (mg / mr - 1.0)
     );
     (mr, mg, r, r_acc)
@@ -155,14 +159,14 @@ fn compare(
 /// window's start and end, carrying the state across the gap between
 /// windows with one coarse interval (its events discarded). Against
 /// emulation at 1 kHz throughout: mean count per 1 ms window within 10 %,
-/// Pearson r of the 8×8-tile event frames ≥ 0.8.
+/// Pearson r of the tiled event frames ≥ 0.8.
 #[test]
 fn carried_state_agrees_with_continuous_on_rendered_flight() {
     let (w, h, mut render_at) = flight();
     let frames: Vec<Image<f32>> = (0..=GAP_MS * N_WINDOWS)
         .map(|k| render_at(k * 1000))
         .collect();
-    let (steady, reference) = continuous(w, h, &frames, &mut render_at, false);
+    let (steady, reference) = continuous(w, h, &frames, &mut render_at, None);
     let mut carried = steady.clone();
     let (mut scratch, mut ev) = (EventBuffer::new(), EventBuffer::new());
     let mut got = Vec::new();
@@ -187,39 +191,42 @@ fn carried_state_agrees_with_continuous_on_rendered_flight() {
 }
 
 /// Random-phase window starts on rendered frames. A fresh random phase
-/// overcounts (about +120 %): the forest's textures are of low contrast,
+/// overcounts (+134 % here): the forest's textures are of low contrast,
 /// so as they slide past, a pixel's log signal swings back and forth by
 /// less than C over tens of ms; a sensor's hysteresis swallows those
 /// swings, but a phase drawn toward the threshold in the direction of the
 /// current 1 ms change fires on them with probability |ΔL|/C. The bias
 /// falls as the phase is drawn further back and the pixel is carried
 /// through the recent past in coarse steps (events discarded), which
-/// restores the hysteresis: 8 ms in 1 step +92 %, 40 ms in 4 steps +22 %,
-/// 80 ms in 4 steps +13 %, 160 ms in 8 steps 0 % (all against a
-/// continuous run that started in the steady state, below). The last is
-/// asserted: mean count per window within 10 % and r ≥ 0.8 for the event
-/// maps accumulated over the windows.
+/// restores the hysteresis: 40 ms in 4 steps +38 %, 160 ms in 8 steps
+/// +7 % (against a continuous run that started in the steady state). The
+/// last is asserted: mean count per window within 10 %.
 ///
-/// Per-window r of 8×8-tile frames is printed, not asserted: with ~150
-/// events over 768 tiles a 1 ms frame is mostly sampling noise, and two
-/// continuous emulations of the same flight that differ only in their
-/// (equally valid) initial phases correlate at r ≈ 0.43 per window. A
-/// bar of 0.8 per window measures whether two runs share their pixels'
-/// exact state, which only carrying the state (test above) achieves; the
-/// assertion below pins that ceiling.
+/// Per-window r is held to what any emulator can reach. A pixel's
+/// reference moves in whole thresholds, so the phase it started with is
+/// never forgotten: two continuous emulations of the same flight that
+/// differ only in their (equally valid) steady-state starting phases are
+/// two draws of the same process, and their 1 ms event frames correlate
+/// at r ≈ 0.77 per window even in 32×32 tiles (≈ 2.5 events per tile).
+/// The issue's bar of 0.8 lies above that ceiling, so it would measure
+/// whether two runs share their pixels' exact hidden state, which only
+/// carrying the state (test above) achieves. Asserted instead: per-window
+/// r within 10 % of the ceiling measured in the same run, r ≥ 0.9 for the
+/// frames accumulated over the windows, and (pinned, so this test is
+/// revisited if it changes) the ceiling below 0.8.
 #[test]
 fn random_phase_with_long_burn_in_agrees_with_steady_continuous() {
     let (w, h, mut render_at) = flight();
     let frames: Vec<Image<f32>> = (0..=GAP_MS * N_WINDOWS)
         .map(|k| render_at(k * 1000))
         .collect();
-    let (_, cold) = continuous(w, h, &frames, &mut render_at, false);
-    let (_, steady) = continuous(w, h, &frames, &mut render_at, true);
+    let (_, other) = continuous(w, h, &frames, &mut render_at, Some(998));
+    let (_, steady) = continuous(w, h, &frames, &mut render_at, Some(999));
     let (_, _, r_ceiling, _) = compare(
-        "continuous, random-phase start vs reset start",
+        "continuous vs continuous, two steady-state starts",
         w,
         h,
-        &cold,
+        &other,
         &steady,
     );
     let cfg = EsimConfig::default();
@@ -246,13 +253,17 @@ fn random_phase_with_long_burn_in_agrees_with_steady_continuous() {
             format!("random phase, burn-in {burn_in_ms} ms in {steps} steps vs steady continuous");
         result = compare(&name, w, h, &steady, &got);
     }
-    let (mr, mg, _, r_acc) = result;
+    let (mr, mg, r, r_acc) = result;
     assert!(mr > 100.0, "too few events to compare: {mr}");
     assert!(
         (mg / mr - 1.0).abs() < 0.1,
         "random phase with burn-in {mg} vs continuous {mr}"
     );
-    assert!(r_acc >= 0.8, "accumulated tile correlation {r_acc}");
+    assert!(
+        r >= 0.9 * r_ceiling,
+        "per-window tile correlation {r} against {r_ceiling} between two continuous runs"
+    );
+    assert!(r_acc >= 0.9, "accumulated tile correlation {r_acc}");
     assert!(
         r_ceiling < 0.8,
         "two continuous runs now agree per window (r = {r_ceiling}): assert the per-window bar"
