@@ -321,7 +321,7 @@ impl LevelColumns {
         let plane_material = if b > 0.0 {
             match &planes.floor {
                 Some(f) => {
-                    floor_row(f, planes, view, b, hx, hy, s, shade);
+                    floor_row(f, planes, view, b, (hx, hy, t_v), s, shade);
                     Some(planes.floor_material)
                 }
                 None => None,
@@ -424,8 +424,7 @@ fn floor_row(
     planes: &Planes,
     view: &LevelView,
     b: f32,
-    hx: &[f32],
-    hy: &[f32],
+    (hx, hy, t_v): (&[f32], &[f32], &[f32]),
     s: &mut RowScratch,
     shade: bool,
 ) {
@@ -435,8 +434,8 @@ fn floor_row(
     let hi = (view.oz + f.amp) * inv_b;
     let (ox, oy) = (view.ox, view.oy);
     // Equal-length slices: no bounds checks, so the loops vectorise.
-    let n = hx.len().min(hy.len()).min(s.plane_t.len());
-    let (hx, hy) = (&hx[..n], &hy[..n]);
+    let n = hx.len().min(hy.len()).min(s.plane_t.len()).min(t_v.len());
+    let (hx, hy, t_v) = (&hx[..n], &hy[..n], &t_v[..n]);
     let pt = &mut s.plane_t[..n];
     // A copy: the closures below read the floor from registers, not
     // through a pointer the compiler must re-load every iteration.
@@ -445,14 +444,30 @@ fn floor_row(
         pt.fill(t0);
     } else {
         blurnav_core::simd::dispatch(move || {
-            for k in 0..n {
-                let (hx, hy) = (hx[k], hy[k]);
-                let (h, gx, gy) = f.height_and_gradient(ox + t0 * hx, oy + t0 * hy);
-                // g(t₀) = o_z − b·t₀ − h = −h; g' = −b − ∇h·h.
-                let dg = -b - gx * hx - gy * hy;
-                let t = if dg < 0.0 { t0 + h / dg } else { t0 };
-                pt[k] = min32(max32(t, lo), hi);
-            }
+            // Where the column's trunk or wall is nearer than the bump
+            // slab's near side the floor cannot be seen: any hit in the
+            // slab (here its near side) loses the select pass's test.
+            for_each_run(
+                n,
+                |k| t_v[k] > lo,
+                |r, seen| {
+                    let (hx, hy, pt) = (&hx[r.clone()], &hy[r.clone()], &mut pt[r]);
+                    if !seen {
+                        pt.fill(lo);
+                        return;
+                    }
+                    let m = hx.len();
+                    let (hy, pt) = (&hy[..m], &mut pt[..m]);
+                    for k in 0..m {
+                        let (hx, hy) = (hx[k], hy[k]);
+                        let (h, gx, gy) = f.height_and_gradient(ox + t0 * hx, oy + t0 * hy);
+                        // g(t₀) = o_z − b·t₀ − h = −h; g' = −b − ∇h·h.
+                        let dg = -b - gx * hx - gy * hy;
+                        let t = if dg < 0.0 { t0 + h / dg } else { t0 };
+                        pt[k] = min32(max32(t, lo), hi);
+                    }
+                },
+            )
         });
     }
     if !shade {
@@ -469,35 +484,60 @@ fn floor_row(
     let (fox, foy) = planes.floor_origin;
     let flat = f.amp == 0.0;
     let (ambient, sun_intensity, bias) = (planes.ambient, planes.sun_intensity, view.bias);
+    // Only where the floor is the visible surface (nearer than the
+    // column's trunk or wall, the test of the row's select pass): the
+    // other samples' floor values are never read. Trunks and walls hide
+    // contiguous stretches of a row, so the stretches stay long.
     blurnav_core::simd::dispatch(move || {
-        for k in 0..n {
-            let (hx, hy, t) = (hx[k], hy[k], pt[k]);
-            let (px, py) = (ox + t * hx, oy + t * hy);
-            let (gx, gy) = if flat {
-                (0.0, 0.0)
-            } else {
-                let (_, gx, gy) = f.height_and_gradient(px, py);
-                (gx, gy)
-            };
-            let inv = 1.0 / (gx * gx + gy * gy + 1.0).sqrt();
-            let (nx, ny, nz) = (-gx * inv, -gy * inv, inv);
-            pirr[k] = ambient + sun_intensity * max32(nx * sx + ny * sy + nz * sz, 0.0);
-            // Ray differentials on the tangent plane (as `trace::shade_frame`):
-            // dP = t·(dd − d·(dd·n)/(d·n)), d = (hx, hy, −b), dd_u horizontal,
-            // dd_v = (0, 0, −step).
-            let dn = hx * nx + hy * ny - b * nz;
-            let dn = if dn.abs() < 1e-4 { -1e-4 } else { dn };
-            let inv_dn = 1.0 / dn;
-            let cu = (du_x * nx + du_y * ny) * inv_dn;
-            let cv = -step * nz * inv_dn;
-            let au = (du_x - hx * cu) * t * ku;
-            let av = (du_y - hy * cu) * t * kv;
-            let bu = -hx * cv * t * ku;
-            let bv = -hy * cv * t * kv;
-            plod[k] = footprint_lod32(au * au + av * av, bu * bu + bv * bv) + bias;
-            pu[k] = fox + t * hx;
-            pv[k] = foy + t * hy;
-        }
+        for_each_run(
+            n,
+            |k| pt[k] < t_v[k],
+            |r, visible| {
+                if !visible {
+                    return;
+                }
+                let (hx, hy, pt) = (&hx[r.clone()], &hy[r.clone()], &pt[r.clone()]);
+                let (pu, pv) = (&mut pu[r.clone()], &mut pv[r.clone()]);
+                let (plod, pirr) = (&mut plod[r.clone()], &mut pirr[r]);
+                let n = hx.len();
+                let (hy, pt, pu, pv, plod, pirr) = (
+                    &hy[..n],
+                    &pt[..n],
+                    &mut pu[..n],
+                    &mut pv[..n],
+                    &mut plod[..n],
+                    &mut pirr[..n],
+                );
+                for k in 0..n {
+                    let (hx, hy, t) = (hx[k], hy[k], pt[k]);
+                    let (px, py) = (ox + t * hx, oy + t * hy);
+                    let (gx, gy) = if flat {
+                        (0.0, 0.0)
+                    } else {
+                        let (_, gx, gy) = f.height_and_gradient(px, py);
+                        (gx, gy)
+                    };
+                    let inv = 1.0 / (gx * gx + gy * gy + 1.0).sqrt();
+                    let (nx, ny, nz) = (-gx * inv, -gy * inv, inv);
+                    pirr[k] = ambient + sun_intensity * max32(nx * sx + ny * sy + nz * sz, 0.0);
+                    // Ray differentials on the tangent plane (as `trace::shade_frame`):
+                    // dP = t·(dd − d·(dd·n)/(d·n)), d = (hx, hy, −b), dd_u horizontal,
+                    // dd_v = (0, 0, −step).
+                    let dn = hx * nx + hy * ny - b * nz;
+                    let dn = if dn.abs() < 1e-4 { -1e-4 } else { dn };
+                    let inv_dn = 1.0 / dn;
+                    let cu = (du_x * nx + du_y * ny) * inv_dn;
+                    let cv = -step * nz * inv_dn;
+                    let au = (du_x - hx * cu) * t * ku;
+                    let av = (du_y - hy * cu) * t * kv;
+                    let bu = -hx * cv * t * ku;
+                    let bv = -hy * cv * t * kv;
+                    plod[k] = footprint_lod32(au * au + av * av, bu * bu + bv * bv) + bias;
+                    pu[k] = fox + t * hx;
+                    pv[k] = foy + t * hy;
+                }
+            },
+        )
     });
 }
 

@@ -418,6 +418,22 @@ impl Renderer {
                 scratch.lum.resize(w * n, 0.0);
                 for (r, (lrow, drow)) in lrows.chunks_mut(w).zip(drows.chunks_mut(w)).enumerate() {
                     let y = band * BAND_ROWS + r;
+                    if n == 1 {
+                        // One sample per pixel: straight into the row (the sum
+                        // below would be 0 + v, the same bits).
+                        let b = slope(y as f64 + 0.5);
+                        columns.row(
+                            0..w,
+                            b,
+                            &lv,
+                            &planes,
+                            textures,
+                            &mut scratch.row,
+                            drow,
+                            Some(lrow),
+                        );
+                        continue;
+                    }
                     lrow.fill(0.0);
                     for j in 0..n {
                         let b = slope(y as f64 + (j as f64 + 0.5) * inv_n);
