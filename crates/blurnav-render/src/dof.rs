@@ -224,13 +224,13 @@ impl DistTable {
         self.half = half;
     }
 
-    /// The `LANES` distances of taps `dx0..dx0 + LANES` in row `dy`.
+    /// The `len` distances of taps `dx0..dx0 + len` in row `dy`.
     #[inline(always)]
-    fn lanes(&self, dx0: isize, dy: isize) -> Option<&[f32; LANES]> {
+    fn run(&self, dx0: isize, dy: isize, len: usize) -> Option<&[f32]> {
         let n = 2 * self.half as isize + 1;
         let start = (dy + self.half as isize) * n + dx0 + self.half as isize;
         let start = usize::try_from(start).ok()?;
-        self.data.get(start..start + LANES)?.try_into().ok()
+        self.data.get(start..start + len)
     }
 }
 
@@ -657,31 +657,52 @@ fn gather_general(
         dist,
     };
     out.data
-        .par_chunks_mut(w)
-        .zip(sharp.data.par_chunks(w))
-        .zip(radius.data.par_chunks(w))
+        .par_chunks_mut(TILE * w)
+        .zip(sharp.data.par_chunks(TILE * w))
+        .zip(radius.data.par_chunks(TILE * w))
         .enumerate()
-        .for_each(|(y, ((out_row, sharp_row), radius_row))| {
+        .for_each(|(band, ((out_band, sharp_band), radius_band))| {
             blurnav_core::simd::dispatch(
                 #[inline(always)]
                 || {
-                    let plan_row = &plan[(y / TILE) * tx..(y / TILE + 1) * tx];
-                    // Whole tiles (TILE = G pixels of the row) share a plan.
-                    let tile =
-                        |o: &mut [f32], v: &[f32], r: &[f32], reach: f32, plan: Plan, x0: usize| {
+                    let plan_row = &plan[band * tx..(band + 1) * tx];
+                    // Occlusion tiles first, a whole tile at a time: its 16
+                    // pixels share the window rows' set-up and sample loads.
+                    let n_rows = out_band.len() / w;
+                    for (i, &(reach, plan)) in plan_row.iter().enumerate() {
+                        if plan != Plan::Occlusion {
+                            continue;
+                        }
+                        let (x0, y0) = (i * TILE, band * TILE);
+                        if n_rows == TILE && x0 + TILE <= w {
+                            let mut block = [[0.0f32; TILE]; TILE];
+                            disc_occlusion(&occlusion, reach, x0, y0, &mut block);
+                            for (o, b) in out_band.chunks_mut(w).zip(&block) {
+                                o[x0..x0 + TILE].copy_from_slice(b);
+                            }
+                        } else {
+                            // A partial tile at the image's right or bottom edge.
+                            for (j, o) in out_band.chunks_mut(w).enumerate() {
+                                for (x, o) in o.iter_mut().enumerate().skip(x0).take(TILE) {
+                                    let mut one = [[0.0f32]];
+                                    disc_occlusion(&occlusion, reach, x, y0 + j, &mut one);
+                                    *o = one[0][0];
+                                }
+                            }
+                        }
+                    }
+                    let band_rows = out_band
+                        .chunks_mut(w)
+                        .zip(sharp_band.chunks(w))
+                        .zip(radius_band.chunks(w));
+                    for (j, ((out_row, sharp_row), radius_row)) in band_rows.enumerate() {
+                        let y = band * TILE + j;
+                        // Whole tiles (TILE = G pixels of the row) share a plan.
+                        let tile = |o: &mut [f32], v: &[f32], r: &[f32], plan: Plan, x0: usize| {
                             if plan == Plan::Copy {
                                 o.copy_from_slice(v);
                             } else if plan == Plan::Occlusion {
-                                if let Ok(o) = <&mut [f32; G]>::try_from(&mut *o) {
-                                    disc_occlusion(&occlusion, reach, x0, y, o);
-                                } else {
-                                    // The image's last, partial tile.
-                                    for (l, o) in o.iter_mut().enumerate() {
-                                        let mut one = [0.0];
-                                        disc_occlusion(&occlusion, reach, x0 + l, y, &mut one);
-                                        *o = one[0];
-                                    }
-                                }
+                                // (Written above, tile by tile.)
                             } else if r.iter().all(|&r| r <= 0.5) {
                                 // The disc of radius ½ is the pixel itself.
                                 o.copy_from_slice(v);
@@ -701,34 +722,35 @@ fn gather_general(
                                 }
                             }
                         };
-                    // RUN smooth tiles side by side take one group of RUN·G lanes:
-                    // the per-row chord set-up and loop control are shared (the
-                    // lanes' arithmetic, hence the bits, are the same as per tile).
-                    let runs = out_row
-                        .chunks_mut(RUN * G)
-                        .zip(sharp_row.chunks(RUN * G))
-                        .zip(radius_row.chunks(RUN * G))
-                        .zip(plan_row.chunks(RUN));
-                    for (g, (((o, v), r), plans)) in runs.enumerate() {
-                        let x0 = g * RUN * G;
-                        if let (Ok(o_run), Ok(r_run)) = (
-                            <&mut [f32; RUN * G]>::try_from(&mut *o),
-                            <&[f32; RUN * G]>::try_from(r),
-                        ) && plans.iter().all(|&(_, plan)| plan == Plan::Smooth)
-                            && r_run.iter().any(|&r| r > 0.5)
-                        {
-                            disc_smooth_group(&rows, r_run, x0, y, o_run);
-                            keep_sharp(o_run, r_run, v);
-                            continue;
-                        }
-                        for (k, ((o, v), r)) in o
-                            .chunks_mut(G)
-                            .zip(v.chunks(G))
-                            .zip(r.chunks(G))
-                            .enumerate()
-                        {
-                            if let Some(&(reach, plan)) = plans.get(k) {
-                                tile(o, v, r, reach, plan, x0 + k * G);
+                        // RUN smooth tiles side by side take one group of RUN·G lanes:
+                        // the per-row chord set-up and loop control are shared (the
+                        // lanes' arithmetic, hence the bits, are the same as per tile).
+                        let runs = out_row
+                            .chunks_mut(RUN * G)
+                            .zip(sharp_row.chunks(RUN * G))
+                            .zip(radius_row.chunks(RUN * G))
+                            .zip(plan_row.chunks(RUN));
+                        for (g, (((o, v), r), plans)) in runs.enumerate() {
+                            let x0 = g * RUN * G;
+                            if let (Ok(o_run), Ok(r_run)) = (
+                                <&mut [f32; RUN * G]>::try_from(&mut *o),
+                                <&[f32; RUN * G]>::try_from(r),
+                            ) && plans.iter().all(|&(_, plan)| plan == Plan::Smooth)
+                                && r_run.iter().any(|&r| r > 0.5)
+                            {
+                                disc_smooth_group(&rows, r_run, x0, y, o_run);
+                                keep_sharp(o_run, r_run, v);
+                                continue;
+                            }
+                            for (k, ((o, v), r)) in o
+                                .chunks_mut(G)
+                                .zip(v.chunks(G))
+                                .zip(r.chunks(G))
+                                .enumerate()
+                            {
+                                if let Some(&(_, plan)) = plans.get(k) {
+                                    tile(o, v, r, plan, x0 + k * G);
+                                }
                             }
                         }
                     }
@@ -1004,49 +1026,53 @@ struct OcclusionInputs<'a> {
 /// each of [`tap`]'s seven quantities.
 type TapLanes = [[f32; LANES]; 7];
 
-/// Occlusion-aware scatter-as-gather of the `N` pixels `x0..x0 + N` of row
-/// `y` (one tile row) over the window of radius `reach`. The pixels share
-/// each window row's set-up and sample loads (per pixel, those were most
-/// of the time: 4 at once took the f/1.6 frame from 20.6 to 16.9 ms); each
-/// keeps its own taps (distance, layer tests, weights). Taps of the shared
-/// row outside a pixel's own window weigh exactly 0.
+/// Occlusion-aware scatter-as-gather of the `NX × NY` pixels from `(x0,
+/// y0)` (one tile) over the window of radius `reach`. The pixels share each
+/// window row's set-up and sample loads (per pixel, those were most of the
+/// time); each keeps its own taps (distance, layer tests, weights). Taps of
+/// a shared row outside a pixel's own window weigh exactly 0.
 #[inline(always)]
-fn disc_occlusion<const N: usize>(
+fn disc_occlusion<const NX: usize, const NY: usize>(
     inp: &OcclusionInputs<'_>,
     reach: f32,
     x0: usize,
-    y: usize,
-    out: &mut [f32; N],
+    y0: usize,
+    out: &mut [[f32; NX]; NY],
 ) {
     let (w, h) = (inp.sharp.width, inp.sharp.height);
-    let i0 = y * w + x0;
-    let rp: [f32; N] = std::array::from_fn(|l| inp.radius.data[i0 + l]);
-    let zp: [f32; N] = std::array::from_fn(|l| inp.depth.data[i0 + l]);
-    let zlim: [f32; N] = std::array::from_fn(|l| FRONT_RATIO * zp[l]);
-    let zfar: [f32; N] = std::array::from_fn(|l| zp[l] / FRONT_RATIO);
+    let px = |j: usize, l: usize| (y0 + j) * w + x0 + l;
+    let rp: [[f32; NX]; NY] =
+        std::array::from_fn(|j| std::array::from_fn(|l| inp.radius.data[px(j, l)]));
+    let zp: [[f32; NX]; NY] =
+        std::array::from_fn(|j| std::array::from_fn(|l| inp.depth.data[px(j, l)]));
     let rw = (reach + 0.5).ceil() as isize;
     // Every sample that can reach p has r_q ≤ reach (the tile plan), so a
     // tap farther than reach + ½ weighs exactly 0: rows are clipped to that
-    // disc around the group, then padded to whole lanes (the padding taps
+    // disc around the tile, then padded to whole lanes (the padding taps
     // weigh 0 too).
     let reach2 = (reach + 0.5) * (reach + 0.5);
     // Structure-of-arrays lanes of eight so the compiler vectorises the
     // taps (one scalar accumulator would serialise them); the order of
     // additions is fixed, so results stay bit-reproducible.
-    let mut lanes = [[[0.0f32; LANES]; 7]; N];
-    let mut acc = [[0.0f32; 7]; N];
-    for dy in -rw..=rw {
-        let yy = y as isize + dy;
-        if yy < 0 || yy >= h as isize {
-            continue;
+    let mut lanes = [[[[0.0f32; LANES]; 7]; NX]; NY];
+    let mut acc = [[[0.0f32; 7]; NX]; NY];
+    let first = (y0 as isize - rw).max(0);
+    let last = (y0 as isize + NY as isize - 1 + rw).min(h as isize - 1);
+    for yy in first..=last {
+        // The tile's rows whose window holds row `yy`, and its widest
+        // half-width there.
+        let mut dys = [None; NY];
+        let mut half = 0usize;
+        for (j, d) in dys.iter_mut().enumerate() {
+            let dy = yy - (y0 + j) as isize;
+            let dy2 = (dy * dy) as f32;
+            if dy2 <= reach2 {
+                *d = Some((dy, dy2));
+                half = half.max((reach2 - dy2).sqrt() as usize); // ≥ 0: floor
+            }
         }
-        let dy2 = (dy * dy) as f32;
-        if dy2 > reach2 {
-            continue;
-        }
-        let half = (reach2 - dy2).sqrt() as usize; // ≥ 0: truncation is floor
         let lo = x0.saturating_sub(half);
-        let hi = (x0 + N - 1 + half).min(w - 1);
+        let hi = (x0 + NX - 1 + half).min(w - 1);
         let pad = (LANES - (hi - lo + 1) % LANES) % LANES;
         let right = pad.min(w - 1 - hi);
         let (lo, hi) = (lo.saturating_sub(pad - right), hi + right);
@@ -1055,47 +1081,65 @@ fn disc_occlusion<const N: usize>(
         let zs = &inp.depth.data[base + lo..=base + hi];
         let rs = &inp.radius.data[base + lo..=base + hi];
         let ia = &inp.inv_area[base + lo..=base + hi];
-        let mut chunks = cs
-            .chunks_exact(LANES)
-            .zip(zs.chunks_exact(LANES))
-            .zip(rs.chunks_exact(LANES).zip(ia.chunks_exact(LANES)));
-        let mut k = 0usize;
-        for ((c8, z8), (r8, a8)) in chunks.by_ref() {
-            let (Ok(c8), Ok(z8), Ok(r8), Ok(a8)) = (
-                <&[f32; LANES]>::try_from(c8),
-                <&[f32; LANES]>::try_from(z8),
-                <&[f32; LANES]>::try_from(r8),
-                <&[f32; LANES]>::try_from(a8),
-            ) else {
-                break; // (cannot happen: exact chunks)
-            };
-            for l in 0..N {
-                let dx_first = (lo + k) as isize - (x0 + l) as isize;
+        // Pixel by pixel over the row's whole chunks, so a pixel's sums
+        // stay in registers through the row.
+        let k = cs.len() / LANES * LANES;
+        for (j, d) in dys.iter().enumerate() {
+            let Some((dy, _)) = *d else { continue };
+            for l in 0..NX {
+                let dx_first = lo as isize - (x0 + l) as isize;
                 // (Always found: the table covers every tap of the window.)
-                if let Some(d8) = inp.dist.lanes(dx_first, dy) {
-                    let (p, q) = (rp[l], (zlim[l], zfar[l]));
-                    taps(&mut lanes[l], [d8, c8, z8, r8, a8], p, q);
+                let Some(ds) = inp.dist.run(dx_first, dy, k) else {
+                    continue;
+                };
+                let z = zp[j][l];
+                let q = (FRONT_RATIO * z, z / FRONT_RATIO);
+                let p = rp[j][l];
+                let mut sums = lanes[j][l];
+                let chunks = cs[..k]
+                    .chunks_exact(LANES)
+                    .zip(zs[..k].chunks_exact(LANES))
+                    .zip(rs[..k].chunks_exact(LANES).zip(ia[..k].chunks_exact(LANES)))
+                    .zip(ds.chunks_exact(LANES));
+                for (((c8, z8), (r8, a8)), d8) in chunks {
+                    if let (Ok(c8), Ok(z8), Ok(r8), Ok(a8), Ok(d8)) = (
+                        <&[f32; LANES]>::try_from(c8),
+                        <&[f32; LANES]>::try_from(z8),
+                        <&[f32; LANES]>::try_from(r8),
+                        <&[f32; LANES]>::try_from(a8),
+                        <&[f32; LANES]>::try_from(d8),
+                    ) {
+                        taps(&mut sums, [d8, c8, z8, r8, a8], p, q);
+                    }
                 }
+                lanes[j][l] = sums;
             }
-            k += LANES;
         }
         // A row clipped at both image edges can leave a partial chunk.
-        for j in k..cs.len() {
-            for l in 0..N {
-                let dx = (lo + j) as f32 - (x0 + l) as f32;
-                let d = (dx * dx + dy2).sqrt();
-                let t = tap(d, cs[j], zs[j], rs[j], ia[j], rp[l], zlim[l], zfar[l]);
-                for (a, v) in acc[l].iter_mut().zip(t) {
-                    *a += v;
+        for i in k..cs.len() {
+            for (j, d) in dys.iter().enumerate() {
+                let Some((_, dy2)) = *d else { continue };
+                for l in 0..NX {
+                    let dx = (lo + i) as f32 - (x0 + l) as f32;
+                    let dist = (dx * dx + dy2).sqrt();
+                    let z = zp[j][l];
+                    let (zlim, zfar) = (FRONT_RATIO * z, z / FRONT_RATIO);
+                    let t = tap(dist, cs[i], zs[i], rs[i], ia[i], rp[j][l], zlim, zfar);
+                    for (a, v) in acc[j][l].iter_mut().zip(t) {
+                        *a += v;
+                    }
                 }
             }
         }
     }
-    for l in 0..N {
-        for (a, lane) in acc[l].iter_mut().zip(&lanes[l]) {
-            *a += lane.iter().sum::<f32>();
+    for j in 0..NY {
+        for l in 0..NX {
+            for (a, lane) in acc[j][l].iter_mut().zip(&lanes[j][l]) {
+                *a += lane.iter().sum::<f32>();
+            }
+            let i = px(j, l);
+            out[j][l] = composite(acc[j][l], inp.inv_area[i], inp.sharp.data[i]);
         }
-        out[l] = composite(acc[l], inp.inv_area[i0 + l], inp.sharp.data[i0 + l]);
     }
 }
 
@@ -1107,14 +1151,14 @@ fn taps(acc: &mut TapLanes, q: [&[f32; LANES]; 5], rp: f32, (zlim, zfar): (f32, 
     let [l_wf, l_cf, l_ws, l_cs, l_wb, l_cb, l_in] = acc;
     for l in 0..LANES {
         let (d, c, z, r, a) = (d8[l], c8[l], z8[l], r8[l], a8[l]);
-        let front = if z < zlim { 1.0f32 } else { 0.0 };
-        let behind = if z > zfar { 1.0f32 } else { 0.0 };
-        let same = 1.0 - front - behind;
-        let own = (r - d + 0.5).clamp(0.0, 1.0) * a;
-        let within_p = (rp - d + 0.5).clamp(0.0, 1.0);
-        let wf = own * front;
-        let ws = own * same;
-        let wb = within_p * behind;
+        // Layer masks as selects (the same values as weights times 0 or 1:
+        // the weights are finite and ≥ 0, fewer instructions).
+        let (front, behind) = (z < zlim, z > zfar);
+        let own = min32(max32(r - d + 0.5, 0.0), 1.0) * a;
+        let within_p = min32(max32(rp - d + 0.5, 0.0), 1.0);
+        let wf = if front { own } else { 0.0 };
+        let ws = if front || behind { 0.0 } else { own };
+        let wb = if behind { within_p } else { 0.0 };
         l_wf[l] += wf;
         l_cf[l] += wf * c;
         l_ws[l] += ws;
@@ -1256,7 +1300,7 @@ mod tests {
         assert!(!small_blur_everywhere(&depth, &model(&map, 0.68)));
     }
 
-    /// The occlusion gather of a tile row (pixels sharing the window rows)
+    /// The occlusion gather of a tile (pixels sharing the window rows)
     /// equals the gather pixel by pixel, up to the order of the f32
     /// additions, on a frame of depth steps (near trunks before a far
     /// wall: every layer case occurs).
@@ -1294,20 +1338,22 @@ mod tests {
             dist: &dist,
         };
         let mut blurred = 0;
-        for y in 0..h {
-            for x0 in (0..w - G).step_by(G) {
-                let mut row = [0.0f32; G];
-                disc_occlusion(&inp, reach, x0, y, &mut row);
-                for (l, &v) in row.iter().enumerate() {
-                    let mut one = [0.0f32];
-                    disc_occlusion(&inp, reach, x0 + l, y, &mut one);
-                    assert!(
-                        (v - one[0]).abs() <= 1e-5 * one[0].abs().max(1.0),
-                        "pixel ({}, {y}): {v} vs {}",
-                        x0 + l,
-                        one[0]
-                    );
-                    blurred += usize::from((v - sharp.data[y * w + x0 + l]).abs() > 1e-3);
+        for y0 in (0..h - TILE).step_by(TILE) {
+            for x0 in (0..w - TILE).step_by(TILE) {
+                let mut block = [[0.0f32; TILE]; TILE];
+                disc_occlusion(&inp, reach, x0, y0, &mut block);
+                for (j, row) in block.iter().enumerate() {
+                    for (l, &v) in row.iter().enumerate() {
+                        let (x, y) = (x0 + l, y0 + j);
+                        let mut one = [[0.0f32]];
+                        disc_occlusion(&inp, reach, x, y, &mut one);
+                        let one = one[0][0];
+                        assert!(
+                            (v - one).abs() <= 1e-5 * one.abs().max(1.0),
+                            "pixel ({x}, {y}): {v} vs {one}"
+                        );
+                        blurred += usize::from((v - sharp.data[y * w + x]).abs() > 1e-3);
+                    }
                 }
             }
         }
