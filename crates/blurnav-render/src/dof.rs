@@ -294,7 +294,21 @@ fn small_blur_everywhere(depth: &Image<f32>, model: &BlurModel<'_>) -> bool {
     let zmin = depth
         .data
         .par_chunks(64 * 1024)
-        .map(|c| c.iter().copied().fold(f32::INFINITY, min32))
+        .map(|c| {
+            blurnav_core::simd::dispatch(|| {
+                // Eight running minima side by side, so the scan vectorises (one
+                // running minimum is a chain of dependent compares).
+                let mut lanes = [f32::INFINITY; LANES];
+                let mut chunks = c.chunks_exact(LANES);
+                for v in chunks.by_ref() {
+                    for (m, &z) in lanes.iter_mut().zip(v) {
+                        *m = min32(*m, z);
+                    }
+                }
+                let rest = chunks.remainder().iter().copied();
+                lanes.into_iter().chain(rest).fold(f32::INFINITY, min32)
+            })
+        })
         .reduce(|| f32::INFINITY, min32);
     // (NaN or non-positive depth: leave it to the general gather.)
     if zmin.is_nan() || zmin <= 0.0 {
