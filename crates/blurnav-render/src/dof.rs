@@ -846,6 +846,16 @@ fn chord32(r2: f32, t: f32) -> f32 {
     0.5 * (max32(r2 - a * a, 0.0).sqrt() + max32(r2 - b * b, 0.0).sqrt())
 }
 
+/// The last row offset `t` whose band chord (`chord32`) can be nonzero for
+/// radius `r > 0`: the band's upper Gauss point `t − GAUSS` must lie inside
+/// the disc. Rows past it add exactly 0 (a chord of half-width 0 reads the
+/// same prefix entry at both ends), so stopping there changes no bit; the
+/// small margin covers the f32 rounding of `t − GAUSS`.
+#[inline(always)]
+fn chord_rows(r: f32) -> usize {
+    (r + GAUSS + 1e-3) as usize // > 0: truncation is floor
+}
+
 /// Where a chord of half-width `hw` around the pixel centre ends, as the
 /// left end's offset `m ≤ 0` (whole pixels from the pixel) and fraction
 /// `fa`: the chord covers `[x + ½ − hw, x + ½ + hw] = [x + m + fa,
@@ -887,7 +897,7 @@ fn floor_small(x: f32) -> f32 {
 /// chord, whose ends are located once.
 #[inline]
 fn disc_smooth(p: &PrefixRows<'_>, r: f32, x: usize, y: usize) -> f32 {
-    let rows = (r + 0.5) as usize; // r > 0: truncation is floor
+    let rows = chord_rows(r);
     let r2 = r * r;
     let cx = x as f32 + 0.5;
     let (mut sum, mut weight) = (0.0f32, 0.0f32);
@@ -930,9 +940,9 @@ fn disc_smooth_group<const N: usize>(
     y: usize,
     out: &mut [f32; N],
 ) {
-    // floor is monotone: the floor of the largest is the largest floor
-    // (one conversion instead of one per lane).
-    let rows = (r.iter().fold(0.0f32, |m, &r| max32(m, r)) + 0.5) as usize;
+    // The largest radius has the most rows (one conversion, not one per
+    // lane).
+    let rows = chord_rows(r.iter().fold(0.0f32, |m, &r| max32(m, r)));
     let r2: [f32; N] = std::array::from_fn(|l| r[l] * r[l]);
     let cx: [f32; N] = std::array::from_fn(|l| (x0 + l) as f32 + 0.5);
     let mut sum = [0.0f32; N];
