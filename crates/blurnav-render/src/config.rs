@@ -35,7 +35,11 @@ pub struct RenderConfig {
     pub max_coc_px: f64,
     /// Fast mode: a tile whose neighbourhood radii differ by at most this
     /// many pixels has no depth edge worth the occlusion-aware gather and
-    /// uses the cheaper constant-radius disc. Default 0.5.
+    /// uses the cheaper constant-radius disc. Default 1.0: against the
+    /// exact render, 0.5 and 1.0 px give the same error on the default
+    /// forest at f/1.6 and f/22 and the same trunk silhouettes within a
+    /// few % of their contrast (tests/optics.rs), 1.5 px is measurably
+    /// worse; 1.0 saves ~5 % of an f/1.6 frame against 0.5.
     pub smooth_tile_tolerance_px: f64,
     /// Added to every texture mip level (negative = sharper, risks
     /// shimmer). Default 0.
@@ -50,7 +54,7 @@ impl Default for RenderConfig {
             antialias_grid: 1,
             seed: 0,
             max_coc_px: 32.0,
-            smooth_tile_tolerance_px: 0.5,
+            smooth_tile_tolerance_px: 1.0,
             texture_lod_bias: 0.0,
         }
     }

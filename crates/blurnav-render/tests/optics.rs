@@ -179,9 +179,11 @@ fn trunk_edge(trunk_dist_m: f64, wall_dist_m: f64, mode: DofMode) -> Vec<f64> {
 
 #[test]
 fn occlusion_edges_follow_the_exact_reference() {
-    // Sharp trunk at the focus distance in front of a blurred far wall, and
-    // a blurred near trunk in front of a wall near focus.
-    for (trunk, wall) in [(1.5, 12.0), (0.6, 1.5)] {
+    // Sharp trunk at the focus distance in front of a blurred far wall, a
+    // blurred near trunk in front of a wall near focus, and the same two
+    // with radii a pixel or so apart (what the smooth-tile tolerance
+    // decides about).
+    for (trunk, wall) in [(1.5, 12.0), (0.6, 1.5), (1.5, 2.1), (1.2, 1.5)] {
         let fast = trunk_edge(trunk, wall, DofMode::Fast);
         let exact = trunk_edge(trunk, wall, DofMode::Exact);
         let lo = exact.iter().cloned().fold(f64::MAX, f64::min);
