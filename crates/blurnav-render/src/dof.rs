@@ -546,21 +546,7 @@ fn gather_general(
                         zmin.fill(f32::INFINITY);
                         zmax.fill(0.0);
                         for (row, zrow) in rs.chunks(w).zip(zs.chunks(w)) {
-                            let tiles = rmax
-                                .iter_mut()
-                                .zip(rmin.iter_mut())
-                                .zip(zmin.iter_mut().zip(zmax.iter_mut()))
-                                .zip(row.chunks(TILE).zip(zrow.chunks(TILE)));
-                            for (((hi_t, lo_t), (zlo, zhi)), (chunk, zchunk)) in tiles {
-                                for &r in chunk {
-                                    *hi_t = max32(*hi_t, r);
-                                    *lo_t = min32(*lo_t, r);
-                                }
-                                for &z in zchunk {
-                                    *zlo = min32(*zlo, z);
-                                    *zhi = max32(*zhi, z);
-                                }
-                            }
+                            tile_stats_row(row, zrow, (rmax, rmin), (zmin, zmax));
                         }
                     },
                 )
@@ -771,6 +757,51 @@ fn gather_general(
                 },
             )
         });
+}
+
+/// Fold one image row into its tiles' largest and smallest radius and
+/// nearest and farthest depth. Whole tiles as fixed groups of TILE (the
+/// compiler vectorises the strided groups; tile by tile with a running
+/// extreme it did not), then the row's last, partial tile.
+#[inline(always)]
+fn tile_stats_row(
+    row: &[f32],
+    zrow: &[f32],
+    (rmax, rmin): (&mut [f32], &mut [f32]),
+    (zmin, zmax): (&mut [f32], &mut [f32]),
+) {
+    const _: () = assert!(TILE == 4, "the groups below are written out for 4");
+    let full = (row.len().min(zrow.len()) / TILE)
+        .min(rmax.len())
+        .min(rmin.len());
+    let full = full.min(zmin.len()).min(zmax.len());
+    let (rg, zg) = (&row[..full * TILE], &zrow[..full * TILE]);
+    let (rmax_f, rmin_f) = (&mut rmax[..full], &mut rmin[..full]);
+    let (zmin_f, zmax_f) = (&mut zmin[..full], &mut zmax[..full]);
+    for i in 0..full {
+        let (r, z) = (
+            &rg[i * TILE..i * TILE + TILE],
+            &zg[i * TILE..i * TILE + TILE],
+        );
+        rmax_f[i] = max32(rmax_f[i], max32(max32(r[0], r[1]), max32(r[2], r[3])));
+        rmin_f[i] = min32(rmin_f[i], min32(min32(r[0], r[1]), min32(r[2], r[3])));
+        zmin_f[i] = min32(zmin_f[i], min32(min32(z[0], z[1]), min32(z[2], z[3])));
+        zmax_f[i] = max32(zmax_f[i], max32(max32(z[0], z[1]), max32(z[2], z[3])));
+    }
+    let rest = full * TILE;
+    if let (Some(hi), Some(lo), Some(zl), Some(zh)) = (
+        rmax.get_mut(full),
+        rmin.get_mut(full),
+        zmin.get_mut(full),
+        zmax.get_mut(full),
+    ) {
+        for (&r, &z) in row[rest..].iter().zip(&zrow[rest..]) {
+            *hi = max32(*hi, r);
+            *lo = min32(*lo, r);
+            *zl = min32(*zl, z);
+            *zh = max32(*zh, z);
+        }
+    }
 }
 
 /// One neighbour offset of the tile plan: fold the source tiles whose
