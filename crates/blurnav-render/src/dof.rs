@@ -41,8 +41,15 @@ const LANES: usize = 8;
 #[derive(Debug, Clone)]
 pub(crate) struct RadiusMap {
     step: f64,
-    table: Vec<f32>,
+    /// Gather radius at CoC radius `k·step`; entries past the cap repeat
+    /// the last one. A fixed length lets lookups index without bounds
+    /// checks (see `radius_row`).
+    table: Box<[f32; MAP_LEN]>,
 }
+
+/// Entries of a [`RadiusMap`]: steps of 1/32 px up to a CoC radius of 31.9
+/// px (a 64 px blur), coarser steps beyond.
+const MAP_LEN: usize = 1024;
 
 impl RadiusMap {
     /// The map for `max_radius_px`, shared by every renderer of the process
@@ -71,9 +78,9 @@ impl RadiusMap {
     }
 
     pub fn new(max_radius_px: f64) -> Self {
-        let step = 1.0 / 32.0;
-        let n = (max_radius_px / step).ceil() as usize + 2;
-        let mut table = Vec::with_capacity(n);
+        let step = (1.0f64 / 32.0).max(max_radius_px / (MAP_LEN - 2) as f64);
+        let n = ((max_radius_px / step).ceil() as usize + 2).min(MAP_LEN);
+        let mut table = Vec::with_capacity(MAP_LEN);
         // The kernel's variance grows with its radius, so each root lies
         // above the previous one: bracketing from there, 26 halvings of a
         // ≤ 1.5 px bracket reach f32 precision (this ran 40 halvings from
@@ -98,18 +105,58 @@ impl RadiusMap {
             prev = lo;
             table.push((0.5 * (lo + hi)) as f32);
         }
+        let last = table.last().copied().unwrap_or(0.5);
+        table.resize(MAP_LEN, last);
+        let table = table
+            .into_boxed_slice()
+            .try_into()
+            .unwrap_or_else(|_| Box::new([last; MAP_LEN]));
         Self { step, table }
     }
 
-    /// [`Self::map`] in f32.
-    #[inline]
-    pub fn map32(&self, r: f32) -> f32 {
-        let x = max32(r * (1.0 / self.step as f32), 0.0);
-        let i = x as i32 as usize;
-        match (self.table.get(i), self.table.get(i + 1)) {
-            (Some(&a), Some(&b)) => a + (x - i as f32) * (b - a),
-            _ => self.table.last().copied().unwrap_or(0.5),
+    /// `out[k]` = the gather radius of a pixel whose CoC diameter is
+    /// `coc_px[k]` (half of it, clipped to `half_cap`, through the map):
+    /// the same bits as [`Self::map32`] pixel by pixel. Eight at a time:
+    /// indices and fractions in vector arithmetic, then the sixteen table
+    /// reads one by one (the compiler will not vectorise the lookup, and
+    /// one lookup at a time it stays a scalar chain of conversions and
+    /// bounds checks), then the blends in vector arithmetic again.
+    #[inline(always)]
+    pub fn radius_row(&self, coc_px: &[f32], half_cap: f32, out: &mut [f32]) {
+        let table: &[f32; MAP_LEN] = &self.table;
+        let inv_step = 1.0 / self.step as f32;
+        let n = coc_px.len().min(out.len());
+        let (coc_px, out) = (&coc_px[..n], &mut out[..n]);
+        let mut chunks = out.chunks_exact_mut(LANES).zip(coc_px.chunks_exact(LANES));
+        for (o, c) in chunks.by_ref() {
+            let mut x = [0.0f32; LANES];
+            let mut f = [0.0f32; LANES];
+            let mut i = [0u32; LANES];
+            for l in 0..LANES {
+                (x[l], f[l], i[l]) = map_index(inv_step, min32(0.5 * c[l], half_cap));
+            }
+            let a: [f32; LANES] = std::array::from_fn(|l| table[i[l] as usize & (MAP_LEN - 1)]);
+            let b: [f32; LANES] =
+                std::array::from_fn(|l| table[(i[l] as usize + 1) & (MAP_LEN - 1)]);
+            for l in 0..LANES {
+                o[l] = a[l] + (x[l] - f[l]) * (b[l] - a[l]);
+            }
         }
+        let done = n / LANES * LANES;
+        for (o, &c) in out[done..].iter_mut().zip(&coc_px[done..]) {
+            *o = self.map32(min32(0.5 * c, half_cap));
+        }
+    }
+
+    /// [`Self::map`] in f32.
+    #[inline(always)]
+    pub fn map32(&self, r: f32) -> f32 {
+        let (x, f, i) = map_index(1.0 / self.step as f32, r);
+        let (a, b) = (
+            self.table[i as usize & (MAP_LEN - 1)],
+            self.table[(i as usize + 1) & (MAP_LEN - 1)],
+        );
+        a + (x - f) * (b - a)
     }
 
     /// Gather radius for a thin-lens CoC radius `r` (≥ ½).
@@ -123,6 +170,20 @@ impl RadiusMap {
         let f = (x - i as f64) as f32;
         self.table[i] + f * (self.table[i + 1] - self.table[i])
     }
+}
+
+/// Where CoC radius `r` falls in the map: `(x, ⌊x⌋, ⌊x⌋ as index)` for
+/// `x = r·inv_step` clamped into the table (whose tail repeats the last
+/// entry, as [`RadiusMap::map`] clamps). Branch-free f32 arithmetic: the
+/// floor by rounding at 2²³ and one fix-up, the index from its bits.
+#[inline(always)]
+fn map_index(inv_step: f32, r: f32) -> (f32, f32, u32) {
+    const TOP: f32 = (MAP_LEN - 1) as f32;
+    const SHIFT: f32 = 8_388_608.0; // 2²³
+    let x = min32(max32(r * inv_step, 0.0), TOP);
+    let t = (x + SHIFT) - SHIFT;
+    let f = min32(if t > x { t - 1.0 } else { t }, TOP - 1.0);
+    (x, f, (f + SHIFT).to_bits() - SHIFT.to_bits())
 }
 
 /// Horizontal variance of the prefix-sum disc kernel of radius `r`.
@@ -519,9 +580,9 @@ fn gather_general(
                         for (c, &z) in cs.iter_mut().zip(zs) {
                             *c = coc32(k_inf, z_f, z);
                         }
-                        for (r, &c) in rs.iter_mut().zip(cs.iter()) {
-                            *r = model.gather_radius32(c);
-                        }
+                        model
+                            .radius_map
+                            .radius_row(cs, model.half_cap_px as f32, rs);
                         for (a, &r) in ia.iter_mut().zip(rs.iter()) {
                             *a = 1.0 / max32(std::f32::consts::PI * r * r, 1.0);
                         }
@@ -1413,5 +1474,24 @@ mod tests {
             }
         }
         assert!(blurred > w * h / 3, "{blurred} blurred pixels");
+    }
+
+    /// The row lookup is the per-pixel lookup, bit for bit, and both follow
+    /// the f64 map (including its clamp past the cap and below 0).
+    #[test]
+    fn radius_row_equals_the_map_pixel_by_pixel() {
+        let map = RadiusMap::new(16.0);
+        let mut coc: Vec<f32> = (0..20_003).map(|i| i as f32 * 0.002).collect();
+        coc.extend([0.0, 1e-9, 0.5, 1.0, 31.999, 32.0, 32.001, 1e6, f32::MAX]);
+        coc.extend((0..64).map(|k| k as f32 / 16.0)); // table steps exactly
+        let mut out = vec![0.0f32; coc.len()];
+        map.radius_row(&coc, 16.0, &mut out);
+        for (&c, &r) in coc.iter().zip(&out) {
+            let one = map.map32(min32(0.5 * c, 16.0));
+            assert_eq!(r.to_bits(), one.to_bits(), "CoC {c}: {r} vs {one}");
+            let f64_map = map.map(f64::from(min32(0.5 * c, 16.0)));
+            assert!((one - f64_map).abs() <= 1e-5, "CoC {c}: {one} vs {f64_map}");
+        }
+        assert_eq!(map.map32(-1.0), map.map32(0.0));
     }
 }
