@@ -423,10 +423,11 @@ fn gather_small(
                     for (r, ((o_row, c_row), z_row)) in rows.zip(z_rows.chunks(w)).enumerate() {
                         let y = b * SMALL_BAND_ROWS + r;
                         let Some(mid) = at(y) else { return };
-                        for ((c, r), &z) in c_row.iter_mut().zip(k.radius.iter_mut()).zip(z_row) {
+                        for (c, &z) in c_row.iter_mut().zip(z_row) {
                             *c = coc32(k_inf, z_f, z);
-                            *r = model.gather_radius32(*c);
                         }
+                        let half_cap = model.half_cap_px as f32;
+                        model.radius_map.radius_row(c_row, half_cap, &mut k.radius);
                         let (up, down) = (y.checked_sub(1).and_then(at), at(y + 1));
                         // Chord weights of the centre row (t = 0) and the rows
                         // above and below (t = 1), and the chords' length
