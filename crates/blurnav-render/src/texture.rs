@@ -270,8 +270,23 @@ impl MipTexture {
             .min(out.len());
         let top = self.level32.len().saturating_sub(1);
         let max_level = top as f32;
-        let level_of = |k: usize| clamp_lod(lod[k], max_level) as i32 as usize;
-        for_each_run(n, level_of, |r, l0| {
+        // Runs of one mip level: the level as an integer once per run; the
+        // run goes on while the clamped lod stays in `[l0, l0 + 1)` (the
+        // same test, without a float-to-integer conversion per lookup).
+        let mut start = 0;
+        while start < n {
+            let l0 = clamp_lod(lod[start], max_level) as i32 as usize; // ≥ 0: floor
+            let (lo, hi) = (l0 as f32, l0 as f32 + 1.0);
+            let mut end = start + 1;
+            while end < n {
+                let c = clamp_lod(lod[end], max_level);
+                if c < lo || c >= hi {
+                    break;
+                }
+                end += 1;
+            }
+            let r = start..end;
+            start = end;
             let (us, vs, ls, is) = (
                 &u[r.clone()],
                 &v[r.clone()],
@@ -295,7 +310,7 @@ impl MipTexture {
                     }
                 }
             }
-        });
+        }
     }
 }
 
