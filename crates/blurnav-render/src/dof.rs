@@ -259,9 +259,9 @@ pub(crate) struct DofScratch {
     small: Vec<SmallRow>,
 }
 
-/// `√(dx² + dy²)` for the occlusion gather's taps, `|dx|, |dy| ≤ half`
-/// (the same f32 square roots the taps took: bit-identical, one load per
-/// tap instead of a square root).
+/// `√(dx² + dy²) − ½` for the occlusion gather's taps, `|dx|, |dy| ≤
+/// half`: one load per tap instead of a square root, and the rim offset of
+/// the taps' soft disc edges (`r − d + ½`) folded in once.
 #[derive(Debug, Default)]
 struct DistTable {
     half: usize,
@@ -279,13 +279,13 @@ impl DistTable {
             let dy2 = ((dy as isize - half as isize).pow(2)) as f32;
             for dx in 0..n {
                 let dx = dx as f32 - half as f32;
-                self.data.push((dx * dx + dy2).sqrt());
+                self.data.push((dx * dx + dy2).sqrt() - 0.5);
             }
         }
         self.half = half;
     }
 
-    /// The `len` distances of taps `dx0..dx0 + len` in row `dy`.
+    /// The `len` distances (less ½) of taps `dx0..dx0 + len` in row `dy`.
     #[inline(always)]
     fn run(&self, dx0: isize, dy: isize, len: usize) -> Option<&[f32]> {
         let n = 2 * self.half as isize + 1;
@@ -1238,7 +1238,7 @@ fn disc_occlusion<const NX: usize, const NY: usize>(
                 let Some((_, dy2)) = *d else { continue };
                 for l in 0..NX {
                     let dx = (lo + i) as f32 - (x0 + l) as f32;
-                    let dist = (dx * dx + dy2).sqrt();
+                    let dist = (dx * dx + dy2).sqrt() - 0.5;
                     let z = zp[j][l];
                     let (zlim, zfar) = (FRONT_RATIO * z, z / FRONT_RATIO);
                     let t = tap(dist, cs[i], zs[i], rs[i], ia[i], rp[j][l], zlim, zfar);
@@ -1271,8 +1271,8 @@ fn taps(acc: &mut TapLanes, q: [&[f32; LANES]; 5], rp: f32, (zlim, zfar): (f32, 
         // Layer masks as selects (the same values as weights times 0 or 1:
         // the weights are finite and ≥ 0, fewer instructions).
         let (front, behind) = (z < zlim, z > zfar);
-        let own = min32(max32(r - d + 0.5, 0.0), 1.0) * a;
-        let within_p = min32(max32(rp - d + 0.5, 0.0), 1.0);
+        let own = min32(max32(r - d, 0.0), 1.0) * a;
+        let within_p = min32(max32(rp - d, 0.0), 1.0);
         let wf = if front { own } else { 0.0 };
         let ws = if front || behind { 0.0 } else { own };
         let wb = if behind { within_p } else { 0.0 };
@@ -1312,7 +1312,8 @@ fn composite(acc: [f32; 7], inv_area: f32, own: f32) -> f32 {
 }
 
 /// One sample's contributions `[front w, front w·c, same w, same w·c,
-/// behind w, behind w·c, p's own disc coverage]` to the pixel at distance `d`.
+/// behind w, behind w·c, p's own disc coverage]` to the pixel at distance
+/// `d + ½` (`d` as in [`DistTable`]).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn tap(d: f32, c: f32, z: f32, r: f32, ia: f32, rp: f32, zlim: f32, zfar: f32) -> [f32; 7] {
@@ -1321,8 +1322,8 @@ fn tap(d: f32, c: f32, z: f32, r: f32, ia: f32, rp: f32, zlim: f32, zfar: f32) -
     // Front and same-layer samples spread by their own disc (energy
     // normalised); samples behind only fill in where p's own layer leaves
     // a gap, searched within p's own disc.
-    let own = (r - d + 0.5).clamp(0.0, 1.0) * ia;
-    let within_p = (rp - d + 0.5).clamp(0.0, 1.0);
+    let own = (r - d).clamp(0.0, 1.0) * ia;
+    let within_p = (rp - d).clamp(0.0, 1.0);
     let wf = if front { own } else { 0.0 };
     let ws = if !front && !behind { own } else { 0.0 };
     let wb = if behind { within_p } else { 0.0 };
