@@ -1261,7 +1261,7 @@ fn disc_occlusion<const NX: usize, const NY: usize>(
 }
 
 /// One chunk of `LANES` taps of a pixel of radius `rp` and layer limits
-/// `(zlim, zfar)`: `[distance, value, depth, radius, 1/area]` per tap.
+/// `(zlim, zfar)`: `[distance − ½, value, depth, radius, 1/area]` per tap.
 #[inline(always)]
 fn taps(acc: &mut TapLanes, q: [&[f32; LANES]; 5], rp: f32, (zlim, zfar): (f32, f32)) {
     let [d8, c8, z8, r8, a8] = q;
