@@ -1377,16 +1377,21 @@ impl EventSimulator {
     /// `advance` through a few frames up to `t`, discarding their events
     /// (T = 8 ms: +1 % with eight 1 ms frames, +7 % with one frame; see
     /// `tests/modes.rs`). On rendered forest frames the bias is much larger
-    /// (about +120 % cold, `tests/rendered.rs`): their low-contrast
-    /// textures make a pixel's log signal swing back and forth by less than
-    /// C over tens of ms, which a sensor's hysteresis swallows and a fresh
-    /// phase cannot know about. The burn-in must then cover those swings:
-    /// T = 40 ms in 4 steps +22 %, T = 160 ms in 8 steps 0 % (against a
-    /// continuous run started in the steady state). That costs eight extra
-    /// samples per window; carrying the state is cheaper and exact: keep
-    /// one simulator across windows and `advance` it to each window's
-    /// start in one coarse step (events discarded), then through the
-    /// window (+1 % with 20 ms gaps, the same per-window event frames).
+    /// (about +135 % cold at the default 640×480 lens, `tests/rendered.rs`):
+    /// their low-contrast textures make a pixel's log signal swing back and
+    /// forth by less than C over tens of ms, which a sensor's hysteresis
+    /// swallows and a fresh phase cannot know about. The burn-in must then
+    /// cover those swings: T = 40 ms in 4 steps +38 %, T = 160 ms in 8 steps
+    /// +7 % (against a continuous run started in the steady state). That
+    /// costs eight extra samples per window; carrying the state is cheaper
+    /// and closer: keep one simulator across windows and `advance` it to
+    /// each window's start in one coarse step (events discarded), then
+    /// through the window (+6 % with 20 ms gaps, per-window event frames in
+    /// 32×32 tiles at r = 0.995). A fresh phase is a new draw of every
+    /// pixel's hidden state, so its per-window frames agree with a
+    /// continuous run's no better than two continuous runs from different
+    /// (equally valid) phases agree with each other: r ≈ 0.76 in 32×32
+    /// tiles, ≈ 0.73 reached.
     /// u comes from a counter-based hash of `(seed, window_index, pixel)`, and the noise
     /// clocks restart with draws keyed by `window_index`, so every window
     /// is reproducible on its own.

@@ -191,7 +191,7 @@ fn carried_state_agrees_with_continuous_on_rendered_flight() {
 }
 
 /// Random-phase window starts on rendered frames. A fresh random phase
-/// overcounts (+134 % here): the forest's textures are of low contrast,
+/// overcounts (+135 % here): the forest's textures are of low contrast,
 /// so as they slide past, a pixel's log signal swings back and forth by
 /// less than C over tens of ms; a sensor's hysteresis swallows those
 /// swings, but a phase drawn toward the threshold in the direction of the
@@ -207,7 +207,7 @@ fn carried_state_agrees_with_continuous_on_rendered_flight() {
 /// never forgotten: two continuous emulations of the same flight that
 /// differ only in their (equally valid) steady-state starting phases are
 /// two draws of the same process, and their 1 ms event frames correlate
-/// at r ≈ 0.77 per window even in 32×32 tiles (≈ 2.5 events per tile).
+/// at r ≈ 0.76 per window even in 32×32 tiles (≈ 2.5 events per tile).
 /// The bar of 0.8 lies above that ceiling, so it would measure
 /// whether two runs share their pixels' exact hidden state, which only
 /// carrying the state (test above) achieves. Asserted instead: per-window
