@@ -1050,8 +1050,7 @@ fn disc_smooth_group<const N: usize>(
         for l in 0..N {
             (m[l], fa[l]) = chord_ends(hw[l]);
         }
-        // Branch-free (one vector compare): `all` exits early lane by lane.
-        let shared = m.iter().fold(true, |acc, &v| acc & (v == m[0]));
+        let shared = m.iter().all(|&v| v == m[0]);
         // Whole pixels, |m| ≤ cap + 1: the conversions are exact.
         let m0 = whole_to_isize(m[0]);
         let rows_here = [
@@ -1322,10 +1321,10 @@ fn tap(d: f32, c: f32, z: f32, r: f32, ia: f32, rp: f32, zlim: f32, zfar: f32) -
     // Front and same-layer samples spread by their own disc (energy
     // normalised); samples behind only fill in where p's own layer leaves
     // a gap, searched within p's own disc.
-    let own = (r - d).clamp(0.0, 1.0) * ia;
-    let within_p = (rp - d).clamp(0.0, 1.0);
+    let own = min32(max32(r - d, 0.0), 1.0) * ia;
+    let within_p = min32(max32(rp - d, 0.0), 1.0);
     let wf = if front { own } else { 0.0 };
-    let ws = if !front && !behind { own } else { 0.0 };
+    let ws = if front || behind { 0.0 } else { own };
     let wb = if behind { within_p } else { 0.0 };
     [wf, wf * c, ws, ws * c, wb, wb * c, within_p]
 }

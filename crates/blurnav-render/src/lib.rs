@@ -458,10 +458,8 @@ impl Renderer {
                             }
                         }
                     }
-                    if n > 1 {
-                        for l in lrow.iter_mut() {
-                            *l *= norm;
-                        }
+                    for l in lrow.iter_mut() {
+                        *l *= norm;
                     }
                     if centre_extra {
                         let b = slope(y as f64 + 0.5);
