@@ -11,9 +11,11 @@ recording) and EVT 2.0 (the Gen3 recording). Every reader runs once per
 round, rounds alternate readers, and each reader's best round is reported
 (events / wall-clock seconds, the file in the page cache). The readers:
 
-- blurnav.read: the whole file into one numpy array (Rust fills numpy's
-  memory in place);
-- blurnav.open: the file batch by batch (16 Ki events), one array each;
+- blurnav.read: the whole file into one numpy array (Rust's decoder writes
+  the records straight into numpy's memory);
+- blurnav.open: the file batch by batch (16 Ki events), a new array each;
+- blurnav.read_into: `Reader.read_into` refilling one caller-owned array of
+  16 Ki events (no allocation per batch);
 - Rust decode: the `decode_file` example of blurnav-io, the decoder alone
   into one reused batch, from the bytes in memory (the README's figure);
 - Rust read_all: the `read_file` example, `OpenOptions::read_all`, the whole
@@ -97,6 +99,15 @@ def blurnav_batches(path: Path) -> int:
     return n
 
 
+def blurnav_read_into(path: Path) -> int:
+    n = 0
+    buf = np.empty(1 << 14, blurnav.EVENT_DTYPE)
+    with blurnav.open(path) as r:
+        while k := r.read_into(buf):
+            n += k
+    return n
+
+
 def peers(path: Path, fmt: str) -> dict[str, Callable[[], int]]:
     """The peer readers of this format that are installed."""
     out: dict[str, Callable[[], int]] = {}
@@ -167,6 +178,7 @@ def main(argv: Optional[list[str]] = None) -> int:
         readers: dict[str, Callable[[], float]] = {
             "blurnav.read": lambda p=path: timed(lambda: len(blurnav.read(p).events)),
             "blurnav.open": lambda p=path: timed(lambda: blurnav_batches(p)),
+            "blurnav.read_into": lambda p=path: timed(lambda: blurnav_read_into(p)),
             "Rust decode": lambda p=path: rust_rate("decode_file", p, 1),
             "Rust read_all": lambda p=path: rust_rate("read_file", p, 1),
         }
@@ -182,15 +194,17 @@ def main(argv: Optional[list[str]] = None) -> int:
     for name, n, size, best in results:
         print(f"{name}: {n / 1e6:.2f} M events, {size / 1e6:.1f} MB")
         for k, v in best.items():
-            print(f"  {k:15} {v:8.1f}")
-        read, batches = best["blurnav.read"], best["blurnav.open"]
-        print(f"  blurnav.read / Rust read_all  {read / best['Rust read_all']:5.2f}x")
-        print(f"  blurnav.read / Rust decode    {read / best['Rust decode']:5.2f}x")
-        print(f"  blurnav.open / Rust decode    {batches / best['Rust decode']:5.2f}x")
+            print(f"  {k:17} {v:8.1f}")
+        read = best["blurnav.read"]
+        print(f"  blurnav.read / Rust read_all       {read / best['Rust read_all']:5.2f}x")
+        for k in ("blurnav.read", "blurnav.open", "blurnav.read_into"):
+            ratio = best[k] / best["Rust decode"]
+            target = ">= 0.8x" if ratio >= 0.8 else "under 0.8x"
+            print(f"  {k:17} / Rust decode {ratio:5.2f}x  ({target})")
         for k in best:
             if k.startswith(("blurnav", "Rust")):
                 continue
-            print(f"  blurnav.read / {k:14} {read / best[k]:5.2f}x")
+            print(f"  blurnav.read / {k:19} {read / best[k]:5.2f}x")
         print()
     return 0
 

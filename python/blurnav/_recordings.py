@@ -188,7 +188,8 @@ class Reader:
 
     Iterate to get its events batch by batch, each batch a new event array,
     or, opened with ``window_us``, window by window (:class:`TimeWindow`);
-    use it as a context manager to close the file at the end::
+    :meth:`read_into` fills an array the caller owns instead. Use it as a
+    context manager to close the file at the end::
 
         with blurnav.open("rec.raw", batch_events=100_000) as r:
             for batch in r:
@@ -215,8 +216,7 @@ class Reader:
 
     @property
     def batch_events(self) -> int:
-        """Events per batch (a packed word is never split, so a batch may hold
-        a few more)."""
+        """Events per batch: the most one batch array holds."""
         return self._inner.batch_events
 
     @property
@@ -247,6 +247,29 @@ class Reader:
     def read_all(self) -> np.ndarray:
         """Everything not read yet, as one event array."""
         return self._inner.read_all()
+
+    def read_into(self, out: np.ndarray) -> int:
+        """Fill the caller's event array ``out`` from the front with the next
+        events and return how many were written (batch mode).
+
+        Rust's decoder writes the records straight into ``out``'s memory: no
+        array is allocated per call, so one buffer can be reused for a whole
+        recording::
+
+            buf = np.empty(1 << 16, blurnav.EVENT_DTYPE)
+            with blurnav.open("rec.raw") as r:
+                while n := r.read_into(buf):
+                    process(buf[:n])
+
+        Fewer than ``len(out)`` events only at the end of the recording (then
+        0 on every later call). ``out`` must be a writable, contiguous 1-D
+        array of :data:`blurnav.EVENT_DTYPE` (or its tonic view, the same
+        memory layout); anything else raises
+        ``ValueError`` naming the field (or what else) that differs. Errors
+        while decoding as for :func:`read`; the GIL is released and Ctrl-C
+        interrupts.
+        """
+        return self._inner.read_into(out)
 
     def close(self) -> None:
         """Close the file (iteration then ends; reading raises ``ValueError``)."""

@@ -171,6 +171,90 @@ def test_read_all_continues_after_the_batches_read(data_dir):
         r.read_all()
 
 
+def test_read_into_fills_the_callers_array_in_place(data_dir):
+    for rel in (
+        "evt3/gen41_evk3_expelliarmus.raw",
+        "evt2/gen3_faery.raw",
+        "aedat4/dvxplorer_lite_tonic.aedat4",
+        "dat/ncars_tonic.dat",
+    ):
+        whole = blurnav.read(data_dir / rel).events
+        for size in (1, 12, 4099, 1 << 16):
+            buf = np.empty(size, blurnav.EVENT_DTYPE)
+            before = buf.__array_interface__["data"][0]
+            parts = []
+            with blurnav.open(data_dir / rel, batch_events=1000) as r:
+                while n := r.read_into(buf):
+                    assert n == size or len(whole) - sum(map(len, parts)) == n
+                    parts.append(buf[:n].copy())
+                assert r.read_into(buf) == 0
+            assert buf.__array_interface__["data"][0] == before
+            np.testing.assert_array_equal(np.concatenate(parts), whole, err_msg=f"{rel} {size}")
+
+
+def test_read_into_writes_no_copy_and_mixes_with_batches(data_dir):
+    path = data_dir / "evt2/gen3_faery.raw"
+    whole = blurnav.read(path).events
+    big = np.empty(len(whole) + 10, blurnav.EVENT_DTYPE)
+    with blurnav.open(path, t_start_us=int(whole["t"][100])) as r:
+        first = r.next_batch()
+        window = big[5:]
+        n = r.read_into(window)
+        assert np.shares_memory(window, big)
+        kept = whole[whole["t"] >= whole["t"][100]]
+        assert len(first) + n == len(kept)
+        np.testing.assert_array_equal(np.concatenate([first, big[5 : 5 + n]]), kept)
+
+
+def test_read_into_rejects_other_arrays_naming_the_field(data_dir):
+    path = data_dir / "evt3/gen41_evk3_expelliarmus.raw"
+    with blurnav.open(path) as r:
+        wrong_t = np.dtype([("t", "<i8"), ("x", "<u2"), ("y", "<u2"), ("on", "?")])
+        with pytest.raises(ValueError, match=r'field "t" is int64 at byte 0; expected <u8'):
+            r.read_into(np.empty(10, wrong_t))
+        wrong_x = np.dtype([("t", "<u8"), ("x", "<u4"), ("y", "<u2"), ("on", "?")])
+        with pytest.raises(ValueError, match=r'field "x" is uint32'):
+            r.read_into(np.empty(10, wrong_x))
+        int_p = np.dtype([("t", "<u8"), ("x", "<u2"), ("y", "<u2"), ("p", "i1")])
+        with pytest.raises(ValueError, match=r'field "p" is int8 at byte 12; expected bool'):
+            r.read_into(np.empty(10, int_p))
+        no_y = np.dtype([("t", "<u8"), ("x", "<u2"), ("on", "?")])
+        with pytest.raises(ValueError, match=r'no field "y"'):
+            r.read_into(np.empty(10, no_y))
+        with pytest.raises(ValueError, match="without fields"):
+            r.read_into(np.empty(10, np.uint8))
+        with pytest.raises(ValueError, match="not contiguous"):
+            r.read_into(np.empty(10, blurnav.EVENT_DTYPE)[::2])
+        ro = np.empty(10, blurnav.EVENT_DTYPE)
+        ro.flags.writeable = False
+        with pytest.raises(ValueError, match="read-only"):
+            r.read_into(ro)
+        with pytest.raises(TypeError, match="out: expected"):
+            r.read_into([1, 2, 3])
+        # Nothing was consumed by the refusals; tonic's view of the layout
+        # is the same memory, so it is filled as well.
+        buf = np.empty(100, blurnav.EVENT_DTYPE)
+        assert r.read_into(buf) == 100
+        assert r.read_into(blurnav.tonic_view(buf[50:])) == 50
+        whole = blurnav.read(path).events
+        np.testing.assert_array_equal(buf, np.concatenate([whole[:50], whole[100:150]]))
+    with blurnav.open(path, window_us=1000) as r, pytest.raises(ValueError, match="next_window"):
+        r.read_into(np.empty(10, blurnav.EVENT_DTYPE))
+
+
+def test_negative_times_name_the_event_on_every_path(tmp_path):
+    path = tmp_path / "neg.csv"
+    path.write_text("t_us,x,y,p\n5,1,1,1\n6,1,1,1\n-3,2,2,0\n")
+    with blurnav.open(path) as r, pytest.raises(ValueError, match=r"event 2: t = -3 µs"):
+        r.next_batch()
+    with blurnav.open(path) as r:
+        buf = np.empty(1, blurnav.EVENT_DTYPE)
+        assert r.read_into(buf) == 1
+        assert r.read_into(buf) == 1
+        with pytest.raises(ValueError, match=r"event 2: t = -3 µs"):
+            r.read_into(buf)
+
+
 def test_time_window_keeps_the_events_inside(data_dir):
     for rel in ("aedat4/davis346_aestream.aedat4", "evt2/gen3_faery.raw"):
         whole = blurnav.read(data_dir / rel).events

@@ -1,16 +1,34 @@
 //! Decode a recording `REPEAT` times from memory and print the event count
 //! and rate: a small driver for profilers (`valgrind --tool=callgrind`).
 //!
-//! `cargo run -p blurnav-io --release --example decode_file -- FILE [REPEAT] [FORMAT]`
+//! `cargo run -p blurnav-io --release --example decode_file -- FILE [REPEAT] [FORMAT] [--packed] [--from-file]`
+//!
+//! By default the events go into one reused batch (`next_batch`);
+//! `--packed` fills one reused buffer of packed records (`next_packed`,
+//! the path Python's reader takes) instead. `--from-file` reads the file
+//! through the page cache as `blurnav.open` does, rather than from bytes
+//! already in memory.
 
 use std::path::Path;
 use std::time::Instant;
 
+use blurnav_io::{DEFAULT_BATCH_EVENTS, PackedEvent};
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let mut args = std::env::args().skip(1);
+    let (flags, args): (Vec<String>, Vec<String>) =
+        std::env::args().skip(1).partition(|a| a.starts_with("--"));
+    let packed = flags.iter().any(|f| f == "--packed");
+    let from_file = flags.iter().any(|f| f == "--from-file");
+    if let Some(f) = flags
+        .iter()
+        .find(|f| *f != "--packed" && *f != "--from-file")
+    {
+        return Err(format!("unknown flag {f}").into());
+    }
+    let mut args = args.into_iter();
     let file = args
         .next()
-        .ok_or("usage: decode_file FILE [REPEAT] [FORMAT]")?;
+        .ok_or("usage: decode_file FILE [REPEAT] [FORMAT] [--packed] [--from-file]")?;
     let repeat: usize = args.next().map_or(Ok(1), |s| s.parse())?;
     let format = args
         .next()
@@ -21,14 +39,29 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(f) = format {
         options.format(f);
     }
-    let mut batch = blurnav_core::EventBuffer::with_capacity(blurnav_io::DEFAULT_BATCH_EVENTS);
+    let mut batch = blurnav_core::EventBuffer::with_capacity(DEFAULT_BATCH_EVENTS);
+    let mut records = vec![PackedEvent::default(); DEFAULT_BATCH_EVENTS];
     let t0 = Instant::now();
     let mut n = 0usize;
     for _ in 0..repeat {
-        let src = std::io::Cursor::new(bytes.clone());
-        let mut r = options.open_source(src, Path::new(&file))?;
-        while r.next_batch(&mut batch)? {
-            n += batch.len();
+        let mut r = if from_file {
+            options.open(&file)?
+        } else {
+            let src = std::io::Cursor::new(bytes.clone());
+            options.open_source(src, Path::new(&file))?
+        };
+        if packed {
+            loop {
+                let k = r.next_packed(&mut records)?;
+                if k == 0 {
+                    break;
+                }
+                n += k;
+            }
+        } else {
+            while r.next_batch(&mut batch)? {
+                n += batch.len();
+            }
         }
     }
     let s = t0.elapsed().as_secs_f64();

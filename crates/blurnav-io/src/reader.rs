@@ -7,8 +7,9 @@ use blurnav_core::EventBuffer;
 
 use crate::error::FResult;
 use crate::format::SNIFF_BYTES;
+use crate::output::{Output, PackedOut};
 use crate::source::{Source, Stream};
-use crate::{Format, IoError, Metadata};
+use crate::{Format, IoError, Metadata, PackedEvent};
 
 /// One format's decoder: an explicit state machine over a [`Source`] that
 /// appends events to the caller's buffer. It reads its source forward;
@@ -18,6 +19,29 @@ pub(crate) trait Decoder: Send {
     /// word or packet is never split, so a few more may come). Returns
     /// `Ok(false)` once the stream is exhausted.
     fn decode(&mut self, out: &mut EventBuffer, max: usize) -> FResult<bool>;
+
+    /// As [`decode`](Decoder::decode), into packed records: the same
+    /// events, the same stops and faults. `out` has room for `max` plus
+    /// [`packed_slack`](Decoder::packed_slack) more events. The default
+    /// decodes into `spill` (empty on entry) and moves what fits, leaving
+    /// the rest there for the reader to deliver first next time; the hot
+    /// formats write the records straight from their one decode loop.
+    fn decode_packed(
+        &mut self,
+        out: &mut PackedOut<'_>,
+        max: usize,
+        spill: &mut EventBuffer,
+    ) -> FResult<bool> {
+        pack_through_spill(self, out, max, spill)
+    }
+
+    /// How many events past `max` [`decode_packed`](Decoder::decode_packed)
+    /// may write (a word or packet is never split): the reader asks for
+    /// that much less than the room it has, and goes through the spill
+    /// when it has no more room than this.
+    fn packed_slack(&self) -> usize {
+        0
+    }
 
     /// A hint that only events with `t0_us <= t < t1_us` are wanted; a
     /// decoder that can skip (AEDAT4 data table) does so. Events outside
@@ -56,6 +80,30 @@ pub(crate) trait Decoder: Send {
     }
 }
 
+/// The two decode methods of a [`Decoder`] whose one decode loop,
+/// `decode_to`, is generic over [`Output`]: both outputs run it.
+macro_rules! decode_both_outputs {
+    () => {
+        fn decode(
+            &mut self,
+            out: &mut blurnav_core::EventBuffer,
+            max: usize,
+        ) -> crate::error::FResult<bool> {
+            self.decode_to(out, max)
+        }
+
+        fn decode_packed(
+            &mut self,
+            out: &mut crate::output::PackedOut<'_>,
+            max: usize,
+            _spill: &mut blurnav_core::EventBuffer,
+        ) -> crate::error::FResult<bool> {
+            self.decode_to(out, max)
+        }
+    };
+}
+pub(crate) use decode_both_outputs;
+
 /// Default number of events per batch: 16 Ki events (208 KiB of columns)
 /// keep the batch, the read buffer and a decoded packet inside a core's L2
 /// cache (the figures: `cargo bench -p blurnav-io --bench decode`, README).
@@ -84,6 +132,10 @@ pub struct EventReader {
     /// After a seek: events before this time are dropped until the first
     /// one at or after it arrives.
     seek_target_us: Option<i64>,
+    /// Events decoded but not yet delivered, unfiltered: what did not fit
+    /// the caller's records in [`next_packed`](Self::next_packed). Both
+    /// `next_*` methods deliver these first.
+    spill: EventBuffer,
     done: bool,
 }
 
@@ -124,6 +176,7 @@ impl EventReader {
             batch_events: batch_events.max(1),
             window: None,
             seek_target_us: None,
+            spill: EventBuffer::new(),
             done: false,
         })
     }
@@ -192,6 +245,7 @@ impl EventReader {
             .seek_to_time_us(t_us)
             .map_err(|f| f.at(&self.path))?;
         self.seek_target_us = Some(t_us);
+        self.spill.clear();
         self.done = false;
         Ok(())
     }
@@ -207,6 +261,11 @@ impl EventReader {
     /// read fails.
     pub fn next_batch(&mut self, out: &mut EventBuffer) -> Result<bool, IoError> {
         out.clear();
+        if !self.spill.is_empty() {
+            out.extend_from(&self.spill);
+            self.spill.clear();
+            self.filter(out, 0);
+        }
         while !self.done && out.len() < self.batch_events {
             let before = out.len();
             let want = self.batch_events - before;
@@ -217,19 +276,87 @@ impl EventReader {
                     return Err(fault.at(&self.path));
                 }
             }
-            if let Some(t) = self.seek_target_us
-                && drop_until(out, before, t)
-            {
-                self.seek_target_us = None;
-            }
-            if let Some((t0, t1)) = self.window {
-                retain_window(out, before, t0, t1);
-            }
+            self.filter(out, before);
             if !out.is_empty() && self.decoder.drained() {
                 break;
             }
         }
         Ok(!out.is_empty())
+    }
+
+    /// Fill `out` from the front with the next events as packed records
+    /// (faery's 13-byte layout, [`PackedEvent`]) and return how many were
+    /// written: the events [`next_batch`](Self::next_batch) would give, in
+    /// the same order, through the same time window and seek, written
+    /// once, straight into the caller's memory. Fewer than `out.len()`
+    /// only at the end of the recording (0 from then on) or when a live
+    /// stream has delivered all that has arrived, as `next_batch` hands
+    /// over a short batch. The batch size plays no part: `out` sets it.
+    /// After an error the reader is finished.
+    ///
+    /// ```no_run
+    /// # fn main() -> Result<(), blurnav_io::IoError> {
+    /// use blurnav_io::PackedEvent;
+    /// let mut reader = blurnav_io::open("rec.raw")?;
+    /// let mut records = vec![PackedEvent::default(); 1 << 14];
+    /// loop {
+    ///     let n = reader.next_packed(&mut records)?;
+    ///     if n == 0 {
+    ///         break;
+    ///     }
+    ///     println!("{n} events from t = {} µs", records[0].t_us());
+    /// }
+    /// # Ok(()) }
+    /// ```
+    ///
+    /// # Errors
+    ///
+    /// As [`next_batch`](Self::next_batch).
+    pub fn next_packed(&mut self, out: &mut [PackedEvent]) -> Result<usize, IoError> {
+        let mut out = PackedOut::new(out, 0);
+        while out.room() > 0 {
+            let before = out.len();
+            if !self.spill.is_empty() {
+                out.take_from(&mut self.spill);
+            } else if self.done {
+                break;
+            } else {
+                let room = out.room();
+                let slack = self.decoder.packed_slack();
+                let r = if room > slack {
+                    self.decoder
+                        .decode_packed(&mut out, room - slack, &mut self.spill)
+                } else {
+                    pack_through_spill(&mut *self.decoder, &mut out, room, &mut self.spill)
+                };
+                match r {
+                    Ok(more) => self.done = !more,
+                    Err(fault) => {
+                        self.done = true;
+                        self.spill.clear();
+                        return Err(fault.at(&self.path));
+                    }
+                }
+            }
+            self.filter(&mut out, before);
+            if out.len() > 0 && self.spill.is_empty() && self.decoder.drained() {
+                break;
+            }
+        }
+        Ok(out.len())
+    }
+
+    /// Apply the seek target and the time window to events `from..` of
+    /// `out`, the events just delivered.
+    fn filter<O: Output>(&mut self, out: &mut O, from: usize) {
+        if let Some(t) = self.seek_target_us
+            && drop_until(out, from, t)
+        {
+            self.seek_target_us = None;
+        }
+        if let Some((t0, t1)) = self.window {
+            retain_window(out, from, t0, t1);
+        }
     }
 
     /// Pass over packets whose payload does not decode instead of ending
@@ -277,46 +404,46 @@ impl Iterator for EventReader {
     }
 }
 
+/// [`Decoder::decode_packed`] through columns: decode into `spill`
+/// (empty on entry), then move what fits into `out`; the rest stays in
+/// `spill`, to be delivered first next time.
+pub(crate) fn pack_through_spill<D: Decoder + ?Sized>(
+    decoder: &mut D,
+    out: &mut PackedOut<'_>,
+    max: usize,
+    spill: &mut EventBuffer,
+) -> FResult<bool> {
+    let more = decoder.decode(spill, max)?;
+    out.take_from(spill);
+    Ok(more)
+}
+
 /// Remove events `from..` of `out` before the first one with `t >= t_us`;
 /// true once that one was found.
-fn drop_until(out: &mut EventBuffer, from: usize, t_us: i64) -> bool {
-    let first = out.t_us[from..].iter().position(|&t| t >= t_us);
-    let cut = first.map_or(out.len(), |i| from + i);
-    let labels = !out.labels.is_empty();
-    out.t_us.drain(from..cut);
-    out.x.drain(from..cut);
-    out.y.drain(from..cut);
-    out.on.drain(from..cut);
-    if labels {
-        out.labels.drain(from..cut);
+fn drop_until<O: Output>(out: &mut O, from: usize, t_us: i64) -> bool {
+    let len = out.len();
+    let first = (from..len).find(|&i| out.t_us(i) >= t_us);
+    let cut = first.unwrap_or(len);
+    for (to, r) in (from..).zip(cut..len) {
+        out.copy_event(r, to);
     }
+    out.truncate(len - (cut - from));
     first.is_some()
 }
 
 /// Keep events `from..` of `out` inside `[t0, t1)`, compacting in place.
-fn retain_window(out: &mut EventBuffer, from: usize, t0: i64, t1: i64) {
-    let labels = !out.labels.is_empty();
+fn retain_window<O: Output>(out: &mut O, from: usize, t0: i64, t1: i64) {
     let mut w = from;
     for r in from..out.len() {
-        let t = out.t_us[r];
+        let t = out.t_us(r);
         if t >= t0 && t < t1 {
-            out.t_us[w] = t;
-            out.x[w] = out.x[r];
-            out.y[w] = out.y[r];
-            out.on[w] = out.on[r];
-            if labels {
-                out.labels[w] = out.labels[r];
+            if w != r {
+                out.copy_event(r, w);
             }
             w += 1;
         }
     }
-    out.t_us.truncate(w);
-    out.x.truncate(w);
-    out.y.truncate(w);
-    out.on.truncate(w);
-    if labels {
-        out.labels.truncate(w);
-    }
+    out.truncate(w);
 }
 
 /// Tell the format from the first bytes (and `name`'s extension) and

@@ -2,26 +2,18 @@
 //! with every decoder to events or an error naming a position, never a panic,
 //! and batches within their bound.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
 
 use blurnav_core::EventBuffer;
-use blurnav_io::{ALL_FORMATS, Format};
 
 #[test]
 fn saved_fuzz_inputs_never_panic() {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/regressions");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .expect("tests/regressions exists")
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_none_or(|e| e != "md"))
-        .collect();
-    files.sort();
+    let files = common::saved_fuzz_inputs();
     for f in &files {
         let bytes = std::fs::read(f).expect("read");
-        for format in ALL_FORMATS
-            .into_iter()
-            .filter(|&f| f != Format::Hdf5 || cfg!(feature = "hdf5"))
-        {
+        for format in common::readable_formats() {
             let name = Path::new("regression.input");
             let Ok(mut r) = blurnav_io::OpenOptions::new()
                 .format(format)

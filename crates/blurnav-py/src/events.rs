@@ -12,7 +12,8 @@
 //! polarity), either byte order; a missing or mistyped field is a
 //! `ValueError` naming it.
 
-use blurnav_core::{EventBuffer, EventSlice};
+use blurnav_core::EventBuffer;
+use blurnav_io::PackedEvent;
 use numpy::{
     PyArray1, PyArrayDescr, PyArrayDescrMethods, PyArrayMethods, PyUntypedArray,
     PyUntypedArrayMethods,
@@ -23,7 +24,7 @@ use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyList};
 
 /// Bytes per event record.
-pub(crate) const RECORD_BYTES: usize = 13;
+pub(crate) const RECORD_BYTES: usize = PackedEvent::BYTES;
 
 /// The field offsets of the record.
 const T_AT: usize = 0;
@@ -32,6 +33,9 @@ const Y_AT: usize = 10;
 const ON_AT: usize = 12;
 
 static EVENT_DTYPE: PyOnceLock<Py<PyArrayDescr>> = PyOnceLock::new();
+
+/// `numpy.empty`, looked up once.
+static NUMPY_EMPTY: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
 
 /// faery's event dtype, `[('t','<u8'), ('x','<u2'), ('y','<u2'), (('p','on'),'?')]`.
 ///
@@ -116,34 +120,35 @@ pub(crate) fn append_records(
     Ok(())
 }
 
-/// Write `events` as records over `out` (of the same length).
+/// The first record of `records` with a negative timestamp (which the
+/// `u64` field cannot hold) as an error; `first_index` is the array index
+/// of `records[0]`.
 ///
 /// # Errors
 ///
-/// As [`append_records`].
-pub(crate) fn write_records(
-    events: EventSlice<'_>,
-    out: &mut [Record],
+/// That record's index and time.
+pub(crate) fn check_packed_times(
+    records: &[PackedEvent],
     first_index: u64,
 ) -> Result<(), NegativeTime> {
-    check_times(events.t_us, first_index)?;
-    let fields = events
-        .t_us
-        .iter()
-        .zip(events.x)
-        .zip(events.y)
-        .zip(events.on);
-    for (r, (((&t, &x), &y), &on)) in out.iter_mut().zip(fields) {
-        *r = record(t as u64, x, y, on);
+    // One OR over the timestamps finds a negative one; the index is looked
+    // up only then.
+    if records.iter().fold(0i64, |acc, r| acc | r.t_us()) >= 0 {
+        return Ok(());
     }
-    Ok(())
+    let i = records.iter().position(|r| r.t_us() < 0).unwrap_or(0);
+    Err(NegativeTime {
+        index: first_index + i as u64,
+        t_us: records.get(i).map_or(0, PackedEvent::t_us),
+    })
 }
 
 /// An event array that Rust fills in memory numpy allocated, growing it
 /// as needed. numpy advises the kernel to back large arrays with huge
 /// pages, which makes the first write to a fresh whole-recording array far
 /// cheaper than into 4 KiB pages; growing goes through `realloc`, which
-/// moves large blocks by remapping them, not copying.
+/// moves large blocks by remapping them, not copying. The memory comes
+/// from `numpy.empty`: every byte handed out is written first.
 pub(crate) struct ArrayBuilder<'py> {
     raw: Bound<'py, PyArray1<u8>>,
     len: usize,
@@ -156,9 +161,12 @@ impl<'py> ArrayBuilder<'py> {
     ///
     /// `MemoryError` when numpy cannot allocate it.
     pub(crate) fn with_capacity(py: Python<'py>, capacity: usize) -> PyResult<Self> {
-        let raw = py
-            .import("numpy")?
-            .call_method1("zeros", (capacity.max(1) * RECORD_BYTES, "u1"))?
+        let empty = NUMPY_EMPTY.get_or_try_init(py, || {
+            py.import("numpy")?.getattr("empty").map(Bound::unbind)
+        })?;
+        let raw = empty
+            .bind(py)
+            .call1((capacity.max(1) * RECORD_BYTES, "u1"))?
             .cast_into::<PyArray1<u8>>()?;
         Ok(Self { raw, len: 0 })
     }
@@ -171,10 +179,10 @@ impl<'py> ArrayBuilder<'py> {
     /// What `fill` returns.
     pub(crate) fn fill(
         &mut self,
-        fill: impl FnOnce(&mut [Record], usize) -> PyResult<usize>,
+        fill: impl FnOnce(&mut [PackedEvent], usize) -> PyResult<usize>,
     ) -> PyResult<()> {
         let mut rw = self.raw.readwrite();
-        let (records, _) = rw.as_slice_mut()?.as_chunks_mut::<RECORD_BYTES>();
+        let records = as_records(rw.as_slice_mut()?)?;
         self.len = fill(records, self.len)?;
         Ok(())
     }
@@ -206,7 +214,9 @@ impl<'py> ArrayBuilder<'py> {
     ///
     /// When numpy cannot shrink or view it (not expected).
     pub(crate) fn finish(mut self) -> PyResult<Bound<'py, PyAny>> {
-        self.resize(self.len)?;
+        if self.len * RECORD_BYTES != self.raw.len() {
+            self.resize(self.len)?;
+        }
         let py = self.raw.py();
         self.raw.call_method1("view", (event_dtype(py)?,))
     }
@@ -214,10 +224,91 @@ impl<'py> ArrayBuilder<'py> {
 
 #[inline(always)]
 fn record(t: u64, x: u16, y: u16, on: bool) -> Record {
-    let [t0, t1, t2, t3, t4, t5, t6, t7] = t.to_le_bytes();
-    let [x0, x1] = x.to_le_bytes();
-    let [y0, y1] = y.to_le_bytes();
-    [t0, t1, t2, t3, t4, t5, t6, t7, x0, x1, y0, y1, u8::from(on)]
+    PackedEvent::new(t as i64, x, y, on).to_bytes()
+}
+
+/// A byte buffer as event records.
+fn as_records(bytes: &mut [u8]) -> PyResult<&mut [PackedEvent]> {
+    let len = bytes.len();
+    PackedEvent::slice_from_bytes_mut(bytes).ok_or_else(|| {
+        PyValueError::new_err(format!(
+            "an event buffer of {len} bytes is not whole {RECORD_BYTES}-byte records"
+        ))
+    })
+}
+
+/// What `read_into` needs of its array.
+const OUT_EXPECTED: &str = "a writable, contiguous 1-D array of blurnav.EVENT_DTYPE (t <u8 at \
+                            byte 0, x <u2 at 8, y <u2 at 10, on bool at 12; 13-byte records), \
+                            e.g. numpy.empty(n, blurnav.EVENT_DTYPE)";
+
+/// `out` as the bytes of a caller's event array to fill in place: a 1-D,
+/// contiguous, writable array in [`event_dtype`]'s layout.
+///
+/// # Errors
+///
+/// `TypeError` for something that is not a numpy array, `ValueError`
+/// naming the field that is missing, mistyped or misplaced, or what else
+/// is wrong (shape, contiguity, read-only).
+pub(crate) fn caller_buffer<'py>(out: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<u8>>> {
+    let py = out.py();
+    let array = structured(out, "out", OUT_EXPECTED)?;
+    let dtype = array.dtype();
+    if let Some((f, (at, _, _, want))) = misplaced(event_fields(&dtype)?) {
+        let (fd, _) = dtype.get_field(f.name)?;
+        return Err(PyValueError::new_err(format!(
+            "out field {:?} is {} at byte {}; expected {want} at byte {at}: {OUT_EXPECTED}",
+            f.name,
+            fd.str()?,
+            f.offset
+        )));
+    }
+    if dtype.itemsize() != RECORD_BYTES {
+        return Err(PyValueError::new_err(format!(
+            "out records are {} bytes (padding?); expected {OUT_EXPECTED}",
+            dtype.itemsize()
+        )));
+    }
+    if array.ndim() != 1 {
+        return Err(PyValueError::new_err(format!(
+            "out has {} dimensions (shape {:?}); expected {OUT_EXPECTED}",
+            array.ndim(),
+            array.shape()
+        )));
+    }
+    if !array.is_c_contiguous() {
+        return Err(PyValueError::new_err(format!(
+            "out is not contiguous (a strided slice?); expected {OUT_EXPECTED}"
+        )));
+    }
+    let writeable = out
+        .getattr("flags")?
+        .getattr("writeable")?
+        .extract::<bool>()?;
+    if !writeable {
+        return Err(PyValueError::new_err(format!(
+            "out is read-only; expected {OUT_EXPECTED}"
+        )));
+    }
+    let numpy = py.import("numpy")?;
+    let bytes = out.call_method1("view", (numpy.getattr("uint8")?,))?;
+    Ok(bytes.cast_into::<PyArray1<u8>>()?)
+}
+
+/// Fill `bytes` (a caller's event array, see [`caller_buffer`]) through
+/// `fill`, which gets its records.
+///
+/// # Errors
+///
+/// When the array is borrowed elsewhere, and what `fill` returns.
+pub(crate) fn fill_caller_buffer<R>(
+    bytes: &Bound<'_, PyArray1<u8>>,
+    fill: impl FnOnce(&mut [PackedEvent]) -> PyResult<R>,
+) -> PyResult<R> {
+    let mut rw = bytes
+        .try_readwrite()
+        .map_err(|e| PyValueError::new_err(format!("out: {e}")))?;
+    fill(as_records(rw.as_slice_mut()?)?)
 }
 
 /// The records as a numpy event array that owns them (no copy: the
@@ -348,16 +439,68 @@ fn missing(dtype: &Bound<'_, PyArrayDescr>, name: &str) -> PyErr {
     ))
 }
 
+/// Where and as what faery's layout stores one field: offset, kind, size
+/// and numpy's spelling.
+type Placement = (usize, Kind, usize, &'static str);
+
+/// faery's layout of the fields `t`, `x`, `y`, polarity.
+const NATIVE: [Placement; 4] = [
+    (T_AT, Kind::Unsigned, 8, "<u8"),
+    (X_AT, Kind::Unsigned, 2, "<u2"),
+    (Y_AT, Kind::Unsigned, 2, "<u2"),
+    (ON_AT, Kind::Bool, 1, "bool"),
+];
+
+/// The first of `fields` (`t`, `x`, `y`, polarity) not where and as
+/// faery's layout has it: the field and [`NATIVE`]'s entry for it.
+fn misplaced(fields: [Field; 4]) -> Option<(Field, Placement)> {
+    fields
+        .into_iter()
+        .zip(NATIVE)
+        .find(|(f, (at, kind, size, _))| {
+            f.offset != *at || f.kind != *kind || f.size != *size || f.big_endian
+        })
+}
+
+/// `obj` as a numpy array with fields; `what` names it in the errors,
+/// which say what was `expected`.
+fn structured<'a, 'py>(
+    obj: &'a Bound<'py, PyAny>,
+    what: &str,
+    expected: &str,
+) -> PyResult<&'a Bound<'py, PyUntypedArray>> {
+    let array = obj.cast::<PyUntypedArray>().map_err(|_| {
+        let ty = obj
+            .get_type()
+            .name()
+            .map_or_else(|_| "?".to_string(), |n| n.to_string());
+        PyTypeError::new_err(format!("{what}: expected {expected}, got {ty}"))
+    })?;
+    let dtype = array.dtype();
+    if !dtype.has_fields() {
+        return Err(PyValueError::new_err(format!(
+            "{what} has dtype {} without fields; expected {expected}",
+            dtype.str()?
+        )));
+    }
+    Ok(array)
+}
+
+/// The fields `t`, `x`, `y` and the polarity (`on`, else `p`) of `dtype`.
+fn event_fields(dtype: &Bound<'_, PyArrayDescr>) -> PyResult<[Field; 4]> {
+    let t = required(dtype, "t")?;
+    let x = required(dtype, "x")?;
+    let y = required(dtype, "y")?;
+    let p = match field(dtype, "on", true)? {
+        Some(f) => f,
+        None => field(dtype, "p", true)?.ok_or_else(|| missing(dtype, "on"))?,
+    };
+    Ok([t, x, y, p])
+}
+
 /// Whether `fields` are faery's layout exactly (the fast path).
 fn is_native_layout(t: &Field, x: &Field, y: &Field, p: &Field, itemsize: usize) -> bool {
-    let le = |f: &Field, at, kind, size| {
-        f.offset == at && f.kind == kind && f.size == size && !f.big_endian
-    };
-    itemsize == RECORD_BYTES
-        && le(t, T_AT, Kind::Unsigned, 8)
-        && le(x, X_AT, Kind::Unsigned, 2)
-        && le(y, Y_AT, Kind::Unsigned, 2)
-        && le(p, ON_AT, Kind::Bool, 1)
+    itemsize == RECORD_BYTES && misplaced([*t, *x, *y, *p]).is_none()
 }
 
 /// Parse a numpy event array (any layout as the module docs say) into an
@@ -370,20 +513,8 @@ fn is_native_layout(t: &Field, x: &Field, y: &Field, p: &Field, itemsize: usize)
 /// of range (naming the event).
 pub(crate) fn from_array(obj: &Bound<'_, PyAny>) -> PyResult<EventBuffer> {
     let py = obj.py();
-    let array = obj.cast::<PyUntypedArray>().map_err(|_| {
-        let ty = obj
-            .get_type()
-            .name()
-            .map_or_else(|_| "?".to_string(), |n| n.to_string());
-        PyTypeError::new_err(format!("events: expected {EXPECTED}, got {ty}"))
-    })?;
+    let array = structured(obj, "events", EXPECTED)?;
     let dtype = array.dtype();
-    if !dtype.has_fields() {
-        return Err(PyValueError::new_err(format!(
-            "events array has dtype {} without fields; expected {EXPECTED}",
-            dtype.str()?
-        )));
-    }
     if array.ndim() != 1 {
         return Err(PyValueError::new_err(format!(
             "events array has {} dimensions (shape {:?}); expected 1",
@@ -391,13 +522,7 @@ pub(crate) fn from_array(obj: &Bound<'_, PyAny>) -> PyResult<EventBuffer> {
             array.shape()
         )));
     }
-    let t = required(&dtype, "t")?;
-    let x = required(&dtype, "x")?;
-    let y = required(&dtype, "y")?;
-    let p = match field(&dtype, "on", true)? {
-        Some(f) => f,
-        None => field(&dtype, "p", true)?.ok_or_else(|| missing(&dtype, "on"))?,
-    };
+    let [t, x, y, p] = event_fields(&dtype)?;
     let itemsize = dtype.itemsize();
     let n = array.len();
     // The records as bytes: a view when the array is contiguous (the usual

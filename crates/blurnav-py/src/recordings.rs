@@ -10,14 +10,14 @@ use blurnav_core::{EventBuffer, EventSlice};
 use blurnav_focus::{SlicerConfig, Window, WindowHandler, WindowOrigin, WindowSlicer};
 use blurnav_io::{
     Aedat4Compression, DEFAULT_BATCH_EVENTS, EventReader, EventWriter, FORMATS, Format, Metadata,
-    OpenOptions, RecordingStats, StatsAccumulator, WriteOptions,
+    OpenOptions, PackedEvent, RecordingStats, StatsAccumulator, WriteOptions,
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::error::OrRaise;
-use crate::events::{self, NegativeTime, Record};
+use crate::events::{self, NegativeTime};
 use crate::runtime::Interrupts;
 
 fn parse_format(format: Option<&str>) -> PyResult<Option<Format>> {
@@ -84,7 +84,9 @@ fn capacity_guess(reader: &EventReader, file_bytes: u64, windowed: bool) -> usiz
     const MAX_FIRST: u64 = 1 << 27;
     let meta = reader.metadata();
     if let (Some(n), false) = (meta.event_count, windowed) {
-        return n.min(MAX_FIRST) as usize;
+        // One more than the count: an array filled exactly would be grown
+        // (a remap that costs the huge pages) just to find the end.
+        return (n + 1).min(MAX_FIRST) as usize;
     }
     // Typical bytes per event of each format's files.
     let bytes_per_event = match meta.format {
@@ -106,36 +108,13 @@ fn read_array<'py>(
     first_index: u64,
 ) -> PyResult<Bound<'py, PyAny>> {
     let mut out = events::ArrayBuilder::with_capacity(py, capacity)?;
-    let mut batch = EventBuffer::with_capacity(reader.batch_events());
-    // Events of `batch` already written (a batch may straddle a growth).
-    let mut taken = 0;
     loop {
         let mut at_end = false;
-        out.fill(|records, mut len| {
+        out.fill(|records, len| {
             py.detach(|| {
-                let mut irq = Interrupts::new();
-                loop {
-                    if taken == batch.len() {
-                        if !reader.next_batch(&mut batch).or_raise()? {
-                            at_end = true;
-                            return Ok(len);
-                        }
-                        taken = 0;
-                    }
-                    let n = (records.len() - len).min(batch.len() - taken);
-                    events::write_records(
-                        batch.slice(taken, taken + n),
-                        &mut records[len..len + n],
-                        first_index + len as u64,
-                    )
-                    .map_err(NegativeTime::into_err)?;
-                    len += n;
-                    taken += n;
-                    if taken < batch.len() {
-                        return Ok(len);
-                    }
-                    irq.check()?;
-                }
+                let (n, end) = fill_records(reader, &mut records[len..], first_index + len as u64)?;
+                at_end = end;
+                Ok(len + n)
             })
         })?;
         if at_end {
@@ -143,6 +122,32 @@ fn read_array<'py>(
         }
         out.grow()?;
     }
+}
+
+/// Fill `records` from the front with the reader's next events, a batch
+/// at a time (Ctrl-C checked between batches), each batch checked for
+/// negative times; `first_index` is the event index of `records[0]`.
+/// Returns how many were written and whether the recording ended first.
+fn fill_records(
+    reader: &mut EventReader,
+    records: &mut [PackedEvent],
+    first_index: u64,
+) -> PyResult<(usize, bool)> {
+    let batch = reader.batch_events();
+    let mut irq = Interrupts::new();
+    let mut len = 0;
+    while len < records.len() {
+        let end = records.len().min(len + batch);
+        let n = reader.next_packed(&mut records[len..end]).or_raise()?;
+        events::check_packed_times(&records[len..len + n], first_index + len as u64)
+            .map_err(NegativeTime::into_err)?;
+        len += n;
+        if n == 0 {
+            return Ok((len, true));
+        }
+        irq.check()?;
+    }
+    Ok((len, false))
 }
 
 /// Read a whole recording into one event array; returns `(events,
@@ -411,27 +416,44 @@ impl Reader {
         Ok(())
     }
 
-    /// The next batch, or `None` at the end.
+    /// The next batch, or `None` at the end: a new array of up to
+    /// `batch_events` events, which Rust's decoder writes straight into.
     fn next_batch<'py>(&mut self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
         self.not_windowed("next_batch")?;
         let first = self.delivered;
         let Some(reader) = exclusive(&mut self.reader).as_mut() else {
             return Ok(None);
         };
-        let batch = &mut self.batch;
-        let records = py.detach(|| -> PyResult<Option<Vec<Record>>> {
-            if !reader.next_batch(batch).or_raise()? {
-                return Ok(None);
-            }
-            let mut records = Vec::with_capacity(batch.len());
-            events::append_records(batch, &mut records, first).map_err(NegativeTime::into_err)?;
-            Ok(Some(records))
+        let mut out = events::ArrayBuilder::with_capacity(py, reader.batch_events())?;
+        let mut n = 0;
+        out.fill(|records, _| {
+            py.detach(|| {
+                n = reader.next_packed(records).or_raise()?;
+                events::check_packed_times(&records[..n], first).map_err(NegativeTime::into_err)?;
+                Ok(n)
+            })
         })?;
-        let Some(records) = records else {
+        if n == 0 {
             return Ok(None);
-        };
-        self.delivered += records.len() as u64;
-        events::records_to_array(py, records).map(Some)
+        }
+        self.delivered += n as u64;
+        out.finish().map(Some)
+    }
+
+    /// Fill the caller's event array `out` from the front with the next
+    /// events, written by Rust straight into its memory; returns how many
+    /// (fewer than `len(out)` only at the end of the recording: 0 from
+    /// then on).
+    fn read_into(&mut self, py: Python<'_>, out: &Bound<'_, PyAny>) -> PyResult<usize> {
+        self.not_windowed("read_into")?;
+        let bytes = events::caller_buffer(out)?;
+        let first = self.delivered;
+        let reader = self.reader()?;
+        let n = events::fill_caller_buffer(&bytes, |records| {
+            py.detach(|| fill_records(reader, records, first).map(|(n, _)| n))
+        })?;
+        self.delivered += n as u64;
+        Ok(n)
     }
 
     /// Everything not read yet, as one event array.

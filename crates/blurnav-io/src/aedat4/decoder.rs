@@ -8,9 +8,10 @@ use super::flatbuf::{self, PacketEntry};
 use super::{Aedat4Compression, MAX_PACKET_BYTES, xml};
 use crate::error::{FResult, Fault};
 use crate::format::is_aedat4_network_stream;
+use crate::output::{Output, PackedOut};
 use crate::reader::Decoder;
 use crate::source::{PacketInput, Source};
-use crate::{Format, Metadata};
+use crate::{Format, Metadata, PackedEvent};
 
 /// What a file opens with: the magic, then the IOHeader's `u32` length.
 pub(crate) const MAGIC: &[u8; 14] = b"#!AER-DAT4.0\r\n";
@@ -65,10 +66,9 @@ struct Aedat4Decoder {
     /// one, is still read, without an index).
     indexed: bool,
     window: Option<(i64, i64)>,
-    /// Events of the current packet not yet delivered: byte range in `plain`
-    /// (after its size prefix) and the packet's payload offset.
+    /// Events of the current packet not yet delivered: byte range in
+    /// `plain` (after its size prefix).
     undelivered: std::ops::Range<usize>,
-    packet_at: u64,
     /// Skip packets whose payload does not decode instead of failing.
     skip_bad_packets: bool,
     /// The faults of the packets skipped, not yet taken (at most
@@ -207,7 +207,6 @@ pub(crate) fn open(src: Box<dyn Source>) -> FResult<(Metadata, Box<dyn Decoder>)
         indexed: false,
         window: None,
         undelivered: 0..0,
-        packet_at: 0,
         skip_bad_packets: false,
         skipped: Vec::new(),
         skipped_dropped: 0,
@@ -384,51 +383,92 @@ impl Inflater {
 
 impl Aedat4Decoder {
     /// Move up to `max` events of the current packet into `out`.
-    fn deliver(&mut self, out: &mut EventBuffer, max: usize) -> FResult<()> {
+    fn deliver<O: DvOutput>(&mut self, out: &mut O, max: usize) {
         let r = self.undelivered.clone();
         let n = (r.len() / EVENT_RECORD_BYTES).min(max);
         let end = r.start + EVENT_RECORD_BYTES * n;
-        // `extend` over exact-size iterators of fixed-size arrays: one
-        // reservation per column and loops without bounds or capacity
-        // checks (nor the zero-fill of a resize). The sign bits of x and y
-        // are checked after, OR-ing the new column entries: a plain
-        // reduction vectorizes, where OR-ing inside the x loop keeps that
-        // loop from vectorizing.
         let (recs, _) = self.inflater.plain[r.start..end].as_chunks::<EVENT_RECORD_BYTES>();
-        let len = out.len();
-        // `inline(always)` on the closure: its body reaches the AVX2 copy
-        // only when inlined into it, which the inliner does not promise
-        // for a closure this size.
-        let sign = blurnav_core::simd::dispatch(
-            #[inline(always)]
-            || split_records(recs, out),
-        );
-        if sign & 0x8000 != 0
-            && let Some(e) = recs.iter().find(|e| e[9] & 0x80 != 0 || e[11] & 0x80 != 0)
-        {
-            let t = i64::from_le_bytes([e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7]]);
-            let x = i16::from_le_bytes([e[8], e[9]]);
-            let y = i16::from_le_bytes([e[10], e[11]]);
-            out.t_us.truncate(len);
-            out.x.truncate(len);
-            out.y.truncate(len);
-            out.on.truncate(len);
-            self.undelivered = 0..0;
-            return Err(Fault::byte(
-                self.packet_at,
-                format!("event packet: event at t = {t} has negative coordinates ({x}, {y})"),
-            ));
-        }
+        out.append_dv(recs);
         self.undelivered = end..r.end;
-        Ok(())
     }
 }
 
-/// Append DV's 16-byte event records to `out`'s columns; returns the OR of
-/// the new x and y entries (bit 15 set: some coordinate is negative).
+/// The fault of the first record with a negative coordinate in `records`
+/// (a packet's event records), if any: the whole packet is checked
+/// before any of it is delivered, so how it is split into batches never
+/// changes what comes out. One OR over the records (a reduction that
+/// vectorizes) finds whether there is one; only then are they searched.
+fn negative_coordinates(records: &[u8]) -> Option<String> {
+    let (recs, _) = records.as_chunks::<EVENT_RECORD_BYTES>();
+    // `inline(always)`: the body reaches the AVX2 copy only when inlined.
+    let or = blurnav_core::simd::dispatch(
+        #[inline(always)]
+        || {
+            recs.iter().fold(0u64, |a, e| {
+                a | u64::from_le_bytes([e[8], e[9], e[10], e[11], e[12], e[13], e[14], e[15]])
+            })
+        },
+    );
+    // Bits 15 and 31 of the records' second words: the signs of x and y.
+    if or & 0x8000_8000 == 0 {
+        return None;
+    }
+    let e = recs
+        .iter()
+        .find(|e| e[9] & 0x80 != 0 || e[11] & 0x80 != 0)?;
+    let t = i64::from_le_bytes([e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7]]);
+    let x = i16::from_le_bytes([e[8], e[9]]);
+    let y = i16::from_le_bytes([e[10], e[11]]);
+    Some(format!(
+        "event at t = {t} has negative coordinates ({x}, {y})"
+    ))
+}
+
+/// An output DV's 16-byte event records (`t i64, x i16, y i16, polarity
+/// u8`, padding) are appended to, whole.
+trait DvOutput: Output {
+    /// Append `recs` (their coordinates checked non-negative).
+    fn append_dv(&mut self, recs: &[[u8; EVENT_RECORD_BYTES]]);
+}
+
+impl DvOutput for EventBuffer {
+    fn append_dv(&mut self, recs: &[[u8; EVENT_RECORD_BYTES]]) {
+        // `extend` over exact-size iterators of fixed-size arrays: one
+        // reservation per column and loops without bounds or capacity
+        // checks (nor the zero-fill of a resize). `inline(always)` on the
+        // closure: its body reaches the AVX2 copy only when inlined into
+        // it, which the inliner does not promise for a closure this size.
+        blurnav_core::simd::dispatch(
+            #[inline(always)]
+            || split_records(recs, self),
+        )
+    }
+}
+
+impl DvOutput for PackedOut<'_> {
+    fn append_dv(&mut self, recs: &[[u8; EVENT_RECORD_BYTES]]) {
+        let dst = self.tail(recs.len());
+        blurnav_core::simd::dispatch(
+            #[inline(always)]
+            || pack_records(recs, dst),
+        )
+    }
+}
+
+/// DV's records as packed ones: a packed record is a DV record's first 13
+/// bytes, with the polarity byte made 0 or 1.
 #[inline(always)]
-fn split_records(recs: &[[u8; EVENT_RECORD_BYTES]], out: &mut EventBuffer) -> u16 {
-    let len = out.len();
+fn pack_records(recs: &[[u8; EVENT_RECORD_BYTES]], dst: &mut [PackedEvent]) {
+    for (d, e) in dst.iter_mut().zip(recs) {
+        let t = i64::from_le_bytes([e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7]]);
+        let w1 = u64::from_le_bytes([e[8], e[9], e[10], e[11], e[12], e[13], e[14], e[15]]);
+        *d = PackedEvent::new(t, w1 as u16, (w1 >> 16) as u16, (w1 >> 32) as u8 != 0);
+    }
+}
+
+/// Append DV's 16-byte event records to `out`'s columns.
+#[inline(always)]
+fn split_records(recs: &[[u8; EVENT_RECORD_BYTES]], out: &mut EventBuffer) {
     out.t_us.extend(
         recs.iter()
             .map(|e| i64::from_le_bytes([e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7]])),
@@ -440,8 +480,6 @@ fn split_records(recs: &[[u8; EVENT_RECORD_BYTES]], out: &mut EventBuffer) -> u1
     out.x.extend(recs.iter().map(|e| w1(e) as u16));
     out.y.extend(recs.iter().map(|e| (w1(e) >> 16) as u16));
     out.on.extend(recs.iter().map(|e| (w1(e) >> 32) as u8 != 0));
-    let or = |col: &[u16]| col.iter().fold(0u16, |a, &v| a | v);
-    or(&out.x[len..]) | or(&out.y[len..])
 }
 
 /// The size-prefixed flatbuffer at the start of `b` (prefix included),
@@ -536,8 +574,10 @@ impl Aedat4Decoder {
         let prefixed = size_prefixed(self.inflater.plain()).map_err(bad)?;
         if let Some(records) = flatbuf::event_records(prefixed).map_err(bad)? {
             // `prefixed` starts at `plain[0]`: the range indexes `plain`.
+            if let Some(r) = negative_coordinates(&self.inflater.plain[records.clone()]) {
+                return Err(bad(r));
+            }
             self.undelivered = records;
-            self.packet_at = at;
         }
         Ok(())
     }
@@ -564,36 +604,7 @@ impl Aedat4Decoder {
 }
 
 impl Decoder for Aedat4Decoder {
-    fn decode(&mut self, out: &mut EventBuffer, max: usize) -> FResult<bool> {
-        let start = out.len();
-        let target = start + max;
-        while out.len() < target {
-            if !self.undelivered.is_empty() {
-                let r = self.deliver(out, target - out.len());
-                self.skip_or_fail(r)?;
-                continue;
-            }
-            if out.len() > start && self.drained() {
-                // A live stream: deliver what has arrived rather than wait
-                // for the next packet.
-                return Ok(true);
-            }
-            let header_at = self.pos;
-            let Some((stream, size)) = self.next_packet_header()? else {
-                return Ok(false);
-            };
-            let at = header_at + PACKET_HEADER_BYTES;
-            if Some(stream) != self.event_stream || self.skip_by_table(at) {
-                self.src.skip(size as u64)?;
-                continue;
-            }
-            let r = self
-                .inflate_payload(at, size)
-                .and_then(|()| self.locate_events(at));
-            self.skip_or_fail(r)?;
-        }
-        Ok(true)
-    }
+    crate::reader::decode_both_outputs!();
 
     fn skip_bad_packets(&mut self, on: bool) {
         self.skip_bad_packets = on;
@@ -622,6 +633,40 @@ impl Decoder for Aedat4Decoder {
 
     fn seek_to_time_us(&mut self, t_us: i64) -> FResult<()> {
         self.seek_to_packet_reaching(t_us)
+    }
+}
+
+impl Aedat4Decoder {
+    /// The packet loop, for either output: exactly up to `max` events (a
+    /// packet's events are delivered across calls).
+    fn decode_to<O: DvOutput>(&mut self, out: &mut O, max: usize) -> FResult<bool> {
+        let start = out.len();
+        let target = start + max;
+        while out.len() < target {
+            if !self.undelivered.is_empty() {
+                self.deliver(out, target - out.len());
+                continue;
+            }
+            if out.len() > start && self.drained() {
+                // A live stream: deliver what has arrived rather than wait
+                // for the next packet.
+                return Ok(true);
+            }
+            let header_at = self.pos;
+            let Some((stream, size)) = self.next_packet_header()? else {
+                return Ok(false);
+            };
+            let at = header_at + PACKET_HEADER_BYTES;
+            if Some(stream) != self.event_stream || self.skip_by_table(at) {
+                self.src.skip(size as u64)?;
+                continue;
+            }
+            let r = self
+                .inflate_payload(at, size)
+                .and_then(|()| self.locate_events(at));
+            self.skip_or_fail(r)?;
+        }
+        Ok(true)
     }
 }
 

@@ -4,9 +4,8 @@
 //! EXT_TRIGGER (0xA), OTHERS (0xE), CONTINUED (0xF) and reserved types are
 //! skipped. Events before the first TIME_HIGH have no time and are dropped.
 
-use blurnav_core::EventBuffer;
-
 use crate::error::FResult;
+use crate::output::{Output, Slots};
 use crate::reader::Decoder;
 use crate::source::Chunks;
 
@@ -25,7 +24,13 @@ impl Evt2Decoder {
 }
 
 impl Decoder for Evt2Decoder {
-    fn decode(&mut self, out: &mut EventBuffer, max: usize) -> FResult<bool> {
+    crate::reader::decode_both_outputs!();
+}
+
+impl Evt2Decoder {
+    /// The decode loop, for either output. Never more than `max` events
+    /// (`max` ≥ 1): one word is at most one event.
+    fn decode_to<O: Output>(&mut self, out: &mut O, max: usize) -> FResult<bool> {
         let target = out.len() + max;
         loop {
             let room = target.saturating_sub(out.len());
@@ -34,19 +39,10 @@ impl Decoder for Evt2Decoder {
             };
             let n = data.len() / 4;
             let len = out.len();
-            out.t_us.resize(len + n, 0);
-            out.x.resize(len + n, 0);
-            out.y.resize(len + n, 0);
-            out.on.resize(len + n, false);
             // Branch-free on the event/time mix: every non-time word is
             // stored at slot `k`, which advances only for a CD event with a
             // known time (k never passes the word index, so it stays < n).
-            let (t_col, x_col, y_col, on_col) = (
-                &mut out.t_us[len..len + n],
-                &mut out.x[len..len + n],
-                &mut out.y[len..len + n],
-                &mut out.on[len..len + n],
-            );
+            let mut slots = out.grow(n);
             let (words, _) = data[..n * 4].as_chunks::<4>();
             let (mut high, mut have_high) = match self.time_high {
                 Some(h) => (h, true),
@@ -61,16 +57,18 @@ impl Decoder for Evt2Decoder {
                     have_high = true;
                     continue;
                 }
-                t_col[k] = high | i64::from((w >> 22) & 0x3f);
-                x_col[k] = ((w >> 11) & 0x7ff) as u16;
-                y_col[k] = (w & 0x7ff) as u16;
-                on_col[k] = kind == 1;
+                slots.put(
+                    k,
+                    high | i64::from((w >> 22) & 0x3f),
+                    ((w >> 11) & 0x7ff) as u16,
+                    (w & 0x7ff) as u16,
+                    kind == 1,
+                );
                 k += usize::from(kind <= 1 && have_high);
             }
-            out.t_us.truncate(len + k);
-            out.x.truncate(len + k);
-            out.y.truncate(len + k);
-            out.on.truncate(len + k);
+            // The slots borrow `out` until here.
+            drop(slots);
+            out.truncate(len + k);
             self.time_high = have_high.then_some(high);
             self.chunks.consume(n * 4);
             if out.len() >= target {

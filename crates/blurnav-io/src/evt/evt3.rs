@@ -15,9 +15,8 @@
 //! counts a wrap of the 24-bit counter. Words before the first TIME_HIGH
 //! are skipped; other types (0x7, 0x9 padding, 0xA triggers, 0xE, 0xF) too.
 
-use blurnav_core::EventBuffer;
-
 use crate::error::FResult;
+use crate::output::{Output, Slots};
 use crate::reader::Decoder;
 use crate::source::Chunks;
 
@@ -49,8 +48,22 @@ impl Evt3Decoder {
     }
 }
 
+/// Events past the asked-for count one word can bring: the loop stops at
+/// the word that fills the batch, and a VECT_12 word is up to 12 events.
+const SLACK: usize = 11;
+
 impl Decoder for Evt3Decoder {
-    fn decode(&mut self, out: &mut EventBuffer, max: usize) -> FResult<bool> {
+    crate::reader::decode_both_outputs!();
+
+    fn packed_slack(&self) -> usize {
+        SLACK
+    }
+}
+
+impl Evt3Decoder {
+    /// The decode loop, for either output: up to `max` events plus
+    /// [`SLACK`].
+    fn decode_to<O: Output>(&mut self, out: &mut O, max: usize) -> FResult<bool> {
         let target = out.len() + max;
         loop {
             let room = target.saturating_sub(out.len()).max(1);
@@ -63,17 +76,7 @@ impl Decoder for Evt3Decoder {
             // loop stops at the word that fills the batch), written by
             // index and cut back after: no capacity check per word.
             let len = out.len();
-            let slots = room + 11;
-            out.t_us.resize(len + slots, 0);
-            out.x.resize(len + slots, 0);
-            out.y.resize(len + slots, 0);
-            out.on.resize(len + slots, false);
-            let (t_col, x_col, y_col, on_col) = (
-                &mut out.t_us[len..],
-                &mut out.x[len..],
-                &mut out.y[len..],
-                &mut out.on[len..],
-            );
+            let mut slots = out.grow(room + SLACK);
             let mut k = 0usize;
             let mut used = n;
             let (mut pairs, _) = data[..n * 2].as_chunks::<2>();
@@ -91,45 +94,43 @@ impl Decoder for Evt3Decoder {
                     None => pairs = &[],
                 }
             }
-            let skipped = n - pairs.len();
             let (mut high12, mut base, mut time) = (self.high12, self.time_base, self.time);
             let (mut y, mut bx, mut pol) = (self.y, self.base_x, self.pol);
             // Branch-free for the common words (the type sequence is data,
-            // so a `match` mispredicts on most words): every word writes a
-            // candidate event at slot `k`, kept only for ADDR_X or for the
-            // first set bit of a vector mask; y, base x, polarity and time
-            // are updated by selects. Only a vector's further bits and a
-            // TIME_HIGH change take branches.
-            for (j, b) in pairs.iter().enumerate() {
+            // so a `match` mispredicts on most words): every other word
+            // writes a candidate event at slot `k`, kept only for ADDR_X;
+            // y, base x, polarity and time are updated by selects. Only
+            // vector words (their run of set bits) and a TIME_HIGH change
+            // take branches.
+            // The words left are counted from the iterator's own bounds,
+            // not a counter of its own: one value fewer live in the loop.
+            let mut left = pairs.iter();
+            while let Some(b) = left.next() {
                 if k >= room {
-                    used = skipped + j;
+                    used = n - left.len() - 1;
                     break;
                 }
                 let w = u16::from_le_bytes(*b);
                 let payload = u32::from(w & 0x0fff);
                 let kind = w >> 12;
+                slots.set_t_us(k, time);
+                slots.set_y(k, y);
                 let is_v12 = kind == 0x4;
-                let is_vec = is_v12 | (kind == 0x5);
-                let mask = if is_v12 { payload } else { payload & 0xff };
-                let first = mask.trailing_zeros();
-                // x ≤ 2047 + 11 from an 11-bit base: fits u16.
-                t_col[k] = time;
-                x_col[k] = if is_vec { bx + first } else { payload & 0x7ff } as u16;
-                y_col[k] = y;
-                on_col[k] = if is_vec { pol } else { payload & 0x800 != 0 };
-                k += usize::from((kind == 0x2) | (is_vec & (mask != 0)));
-                if is_vec {
-                    let mut rest = mask & mask.wrapping_sub(1);
-                    while rest != 0 {
-                        let i = rest.trailing_zeros();
-                        rest &= rest - 1;
-                        t_col[k] = time;
-                        x_col[k] = (bx + i) as u16;
-                        y_col[k] = y;
-                        on_col[k] = pol;
+                if is_v12 | (kind == 0x5) {
+                    // Each set bit of the mask is an event at base x + i.
+                    let mut mask = if is_v12 { payload } else { payload & 0xff };
+                    while mask != 0 {
+                        let i = mask.trailing_zeros();
+                        mask &= mask - 1;
+                        // x ≤ 2047 + 11 from an 11-bit base: fits u16.
+                        slots.put(k, time, (bx + i) as u16, y, pol);
                         k += 1;
                     }
                     bx = (bx + if is_v12 { 12 } else { 8 }) & 0x7ff;
+                } else {
+                    slots.set_x(k, (payload & 0x7ff) as u16);
+                    slots.set_on(k, payload & 0x800 != 0);
+                    k += usize::from(kind == 0x2);
                 }
                 y = if kind == 0x0 {
                     (payload & 0x7ff) as u16
@@ -151,10 +152,9 @@ impl Decoder for Evt3Decoder {
                     time = base;
                 }
             }
-            out.t_us.truncate(len + k);
-            out.x.truncate(len + k);
-            out.y.truncate(len + k);
-            out.on.truncate(len + k);
+            // The slots borrow `out` until here.
+            drop(slots);
+            out.truncate(len + k);
             (self.high12, self.time_base, self.time) = (high12, base, time);
             (self.y, self.base_x, self.pol) = (y, bx, pol);
             self.chunks.consume(used * 2);

@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use blurnav_core::{Event, EventBuffer};
+use blurnav_io::{ALL_FORMATS, Format};
 
 /// `../shared/data` relative to the workspace, or `None` (with the reason
 /// printed) when this checkout has no shared data.
@@ -61,4 +62,24 @@ pub fn synthetic(n: usize, w: u16, h: u16, seed: u64) -> EventBuffer {
         }
     }
     out
+}
+
+/// The saved fuzz inputs, `tests/regressions/*` (its README excepted), in
+/// name order.
+pub fn saved_fuzz_inputs() -> Vec<PathBuf> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/regressions");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("tests/regressions exists")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_none_or(|e| e != "md"))
+        .collect();
+    files.sort();
+    files
+}
+
+/// Every format this build reads (HDF5 only with its feature).
+pub fn readable_formats() -> impl Iterator<Item = Format> {
+    ALL_FORMATS
+        .into_iter()
+        .filter(|&f| f != Format::Hdf5 || cfg!(feature = "hdf5"))
 }
