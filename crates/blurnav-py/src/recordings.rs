@@ -112,7 +112,7 @@ fn read_array<'py>(
         let mut at_end = false;
         out.fill(|records, len| {
             py.detach(|| {
-                let (n, end) = fill_records(reader, &mut records[len..], first_index + len as u64)?;
+                let (n, end) = fill_fresh(reader, &mut records[len..], first_index + len as u64)?;
                 at_end = end;
                 Ok(len + n)
             })
@@ -122,6 +122,50 @@ fn read_array<'py>(
         }
         out.grow()?;
     }
+}
+
+/// Events of a fresh array filled while a second thread touches the next
+/// as many (8 MiB of records).
+const PREFAULT_EVENTS: usize = (8 << 20) / PackedEvent::BYTES;
+
+/// Records between two touches: one per 4 KiB page.
+const PAGE_EVENTS: usize = 4096 / PackedEvent::BYTES;
+
+/// [`fill_records`] into memory never written before (a new whole-file
+/// array): the first write to each page costs a fault in which the kernel
+/// zeroes it, so while the decoder fills one stretch of the array a scoped
+/// thread touches the next, and the zeroing runs on another core instead
+/// of between decoded batches. Without a second thread (it cannot be
+/// started) the decoder simply takes the faults itself.
+fn fill_fresh(
+    reader: &mut EventReader,
+    records: &mut [PackedEvent],
+    first_index: u64,
+) -> PyResult<(usize, bool)> {
+    let mut len = 0;
+    let mut rest = records;
+    while !rest.is_empty() {
+        let (now, later) = rest.split_at_mut(rest.len().min(PREFAULT_EVENTS));
+        let ahead = later.len().min(PREFAULT_EVENTS);
+        let (n, end) = std::thread::scope(|s| {
+            if ahead > 0 {
+                let touch = &mut later[..ahead];
+                // A thread that cannot start only loses the head start.
+                let _ = std::thread::Builder::new().spawn_scoped(s, move || {
+                    for r in touch.iter_mut().step_by(PAGE_EVENTS) {
+                        *r = PackedEvent::default();
+                    }
+                });
+            }
+            fill_records(reader, now, first_index + len as u64)
+        })?;
+        len += n;
+        if end {
+            return Ok((len, true));
+        }
+        rest = later;
+    }
+    Ok((len, false))
 }
 
 /// Fill `records` from the front with the reader's next events, a batch
