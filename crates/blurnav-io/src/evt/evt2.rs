@@ -57,13 +57,13 @@ impl Evt2Decoder {
                     have_high = true;
                     continue;
                 }
-                slots.put(
-                    k,
-                    high | i64::from((w >> 22) & 0x3f),
-                    ((w >> 11) & 0x7ff) as u16,
-                    (w & 0x7ff) as u16,
-                    kind == 1,
-                );
+                // Field by field, each computed just before its store: a
+                // whole event at once keeps more values live than there
+                // are registers.
+                slots.set_t_us(k, high | i64::from((w >> 22) & 0x3f));
+                slots.set_x(k, ((w >> 11) & 0x7ff) as u16);
+                slots.set_y(k, (w & 0x7ff) as u16);
+                slots.set_on(k, kind == 1);
                 k += usize::from(kind <= 1 && have_high);
             }
             // The slots borrow `out` until here.
