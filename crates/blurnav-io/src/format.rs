@@ -231,6 +231,18 @@ impl Format {
         self.info().extensions.first().copied().unwrap_or("")
     }
 
+    /// True when no event this format decodes to can lie before 0 µs: its
+    /// time is an unsigned counter widened into `i64` (EVT 2.0, 2.1, 3.0:
+    /// a time-high word shifted over the low bits; DAT: a `u32`), so a
+    /// caller that stores time unsigned (faery's layout) needs no check.
+    /// False where files store signed time (AEDAT, `.npy`, HDF5, text).
+    pub fn time_is_unsigned(self) -> bool {
+        matches!(
+            self,
+            Format::Evt2 | Format::Evt21 | Format::Evt3 | Format::Dat
+        )
+    }
+
     /// True when this build decodes it.
     pub fn is_readable(self) -> bool {
         let r = self.info();

@@ -299,3 +299,63 @@ fn mixing_records_and_batches_loses_nothing() {
     }
     assert!(got == events.iter().collect::<Vec<_>>(), "events differ");
 }
+
+#[test]
+fn formats_with_unsigned_time_never_decode_a_negative_one() {
+    // Random words after a valid header: whatever the type mix, time-high
+    // values and wraps, no decoded time is negative (what
+    // `Format::time_is_unsigned` promises and the Python layer relies on).
+    let mut state = 0x2545_f491_4f6c_dd1d_u64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let headers: [(Format, &[u8]); 4] = [
+        (
+            Format::Evt2,
+            b"% evt 2.0\n% format EVT2;height=480;width=640\n% end\n",
+        ),
+        (
+            Format::Evt21,
+            b"% evt 2.1\n% format EVT21;height=720;width=1280\n% end\n",
+        ),
+        (
+            Format::Evt3,
+            b"% evt 3.0\n% format EVT3;height=720;width=1280\n% end\n",
+        ),
+        (
+            Format::Dat,
+            b"% Data file containing CD events.\n% end\n\x0c\x08",
+        ),
+    ];
+    for (format, header) in headers {
+        assert!(format.time_is_unsigned());
+        let mut decoded = 0usize;
+        for round in 0..8 {
+            let mut bytes = header.to_vec();
+            for _ in 0..20_000 {
+                bytes.extend_from_slice(&next().to_le_bytes());
+            }
+            let mut r = OpenOptions::new()
+                .format(format)
+                .open_bytes(bytes, Path::new("random"))
+                .unwrap_or_else(|e| panic!("{format:?}: {e}"));
+            let mut b = EventBuffer::new();
+            while r.next_batch(&mut b).unwrap_or(false) {
+                decoded += b.len();
+                if let Some(t) = b.t_us.iter().find(|&&t| t < 0) {
+                    panic!("{format:?} round {round}: t = {t}");
+                }
+            }
+        }
+        assert!(
+            decoded > 10_000,
+            "{format:?}: only {decoded} events decoded"
+        );
+    }
+    for format in [Format::Aedat4, Format::Npy, Format::Text] {
+        assert!(!format.time_is_unsigned(), "{format:?}");
+    }
+}

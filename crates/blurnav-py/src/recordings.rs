@@ -178,13 +178,18 @@ fn fill_records(
     first_index: u64,
 ) -> PyResult<(usize, bool)> {
     let batch = reader.batch_events();
+    // A second pass over the records just written is a large share of a
+    // fast decoder's time; formats whose time is unsigned need none.
+    let unsigned = reader.metadata().format.time_is_unsigned();
     let mut irq = Interrupts::new();
     let mut len = 0;
     while len < records.len() {
         let end = records.len().min(len + batch);
         let n = reader.next_packed(&mut records[len..end]).or_raise()?;
-        events::check_packed_times(&records[len..len + n], first_index + len as u64)
-            .map_err(NegativeTime::into_err)?;
+        if !unsigned {
+            events::check_packed_times(&records[len..len + n], first_index + len as u64)
+                .map_err(NegativeTime::into_err)?;
+        }
         len += n;
         if n == 0 {
             return Ok((len, true));
@@ -473,7 +478,10 @@ impl Reader {
         out.fill(|records, _| {
             py.detach(|| {
                 n = reader.next_packed(records).or_raise()?;
-                events::check_packed_times(&records[..n], first).map_err(NegativeTime::into_err)?;
+                if !reader.metadata().format.time_is_unsigned() {
+                    events::check_packed_times(&records[..n], first)
+                        .map_err(NegativeTime::into_err)?;
+                }
                 Ok(n)
             })
         })?;
