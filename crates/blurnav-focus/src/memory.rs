@@ -193,10 +193,20 @@ impl ObstacleMemory {
     }
 
     /// The bearing intervals `(lo, hi)` the remembered obstacles forbid,
-    /// into `out` (cleared first).
+    /// into `out` (cleared first). Only obstacles not seen in the current
+    /// window count: one in view is already blocked by the live mask with
+    /// the live clearance, and its wedge (widened at the band's near depth,
+    /// the worst case of an unknown depth) would forbid more than the live
+    /// view in the very window it is seen. The memory stands in for the
+    /// view only where the view has lost an obstacle.
     pub fn forbidden_into(&self, clear: f64, out: &mut Vec<(f64, f64)>) {
         out.clear();
-        out.extend(self.wedges.iter().filter_map(|w| w.forbidden(clear)));
+        out.extend(
+            self.wedges
+                .iter()
+                .filter(|w| w.age > 0)
+                .filter_map(|w| w.forbidden(clear)),
+        );
     }
 
     /// Obstacles remembered.
@@ -244,6 +254,11 @@ mod tests {
         // A trunk 0.2 rad wide straight ahead, remembered at 1–2 m.
         mem.observe(0.1, -0.1, 1.0, 2.0, clear);
         let mut f = Vec::new();
+        // In view this window: the live mask blocks it, the memory does not.
+        mem.forbidden_into(clear, &mut f);
+        assert!(f.is_empty(), "{f:?}");
+        // Lost from view one window later, without moving: now remembered.
+        mem.advance(40, clear);
         mem.forbidden_into(clear, &mut f);
         let (lo, hi) = f[0];
         // Widened by asin(0.3/ρ) at the near end (ρ = 1/cos 0.1).

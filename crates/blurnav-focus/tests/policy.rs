@@ -553,3 +553,50 @@ fn dodging_slows_forward_but_keeps_the_lateral_command() {
     let c = command_from_obstacle_mask(&clear, 0.1, 0.0, &lens, &config, &mut PolicyState::new());
     assert_eq!(c.velocity_body_mps[0], 1.5);
 }
+
+#[test]
+fn the_memory_stands_in_only_for_an_obstacle_the_view_has_lost() {
+    // The trunk of `clearance_nearer_than_focus_widens_the_inflation`: the
+    // live clearance at Z_f leaves the goal bearing clear, the memory's
+    // (taken at the band's near depth) would not.
+    let lens = ThinLens::default().sensor_geometry();
+    let edge_u = 320.0 + 1.2 * lens.focal_length_px * (0.3f64 / 1.5).atan().tan();
+    let trunk = band_mask(160, 120, &[(edge_u, edge_u + 80.0)]);
+    let empty = Image::new(160, 120, 0u8);
+    let config = PerceptionConfig {
+        policy: PolicyConfig {
+            clearance_distance_m: None,
+            ..Default::default()
+        },
+        ..PerceptionConfig::default()
+    };
+    assert!(config.policy.memory_windows > 0);
+    let mut state = PolicyState::new();
+    let mut step =
+        |mask: &Image<u8>| command_from_obstacle_mask(mask, 0.0, 0.0, &lens, &config, &mut state);
+    // In view, twice: the live view decides, as without memory.
+    for _ in 0..2 {
+        let c = step(&trunk);
+        assert_eq!(c.target_yaw_rad, 0.0, "{c:?}");
+    }
+    // Gone from the mask (blurred again, the robot not moved): once the
+    // occupancy hold has let go of its columns, the remembered trunk
+    // forbids the goal bearing and the robot dodges left.
+    let dodges: Vec<f64> = (0..10).map(|_| step(&empty).target_yaw_rad).collect();
+    assert!(dodges.iter().any(|&y| y > 0.0), "{dodges:?}");
+    assert!(dodges.iter().all(|&y| y >= 0.0), "{dodges:?}");
+    // Without memory the empty view is simply clear.
+    let memoryless = PerceptionConfig {
+        policy: PolicyConfig {
+            memory_windows: 0,
+            ..config.policy.clone()
+        },
+        ..config.clone()
+    };
+    let mut state = PolicyState::new();
+    command_from_obstacle_mask(&trunk, 0.0, 0.0, &lens, &memoryless, &mut state);
+    for _ in 0..10 {
+        let c = command_from_obstacle_mask(&empty, 0.0, 0.0, &lens, &memoryless, &mut state);
+        assert_eq!(c.target_yaw_rad, 0.0, "{c:?}");
+    }
+}
