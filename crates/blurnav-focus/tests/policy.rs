@@ -566,11 +566,11 @@ fn the_memory_stands_in_only_for_an_obstacle_the_view_has_lost() {
     let config = PerceptionConfig {
         policy: PolicyConfig {
             clearance_distance_m: None,
+            memory_windows: 40,
             ..Default::default()
         },
         ..PerceptionConfig::default()
     };
-    assert!(config.policy.memory_windows > 0);
     let mut state = PolicyState::new();
     let mut step =
         |mask: &Image<u8>| command_from_obstacle_mask(mask, 0.0, 0.0, &lens, &config, &mut state);

@@ -439,8 +439,12 @@ pub struct PolicyConfig {
     pub memory_depth_frac: [f64; 2],
     /// Windows an obstacle stays remembered after it was last seen (it is
     /// forgotten sooner once the robot has passed it). 0 turns the memory
-    /// off. Default 40 (2 s at 20 Hz, 3 m at 1.5 m/s: longer than it takes
-    /// to fly past the band's far end).
+    /// off. Default 0 (off): on the development trial set the memory lost
+    /// more flights than it saved, because a wedge spans the whole band's
+    /// depths, not the obstacle's, and so forbids free bearings beside and
+    /// behind a trunk already passed (README, "Current results"). 40 keeps
+    /// an obstacle 2 s at 20 Hz, longer than it takes to fly past the
+    /// band's far end at 1.5 m/s.
     pub memory_windows: u32,
 }
 
@@ -469,7 +473,7 @@ impl Default for PolicyConfig {
             blocked_forward_speed_mps: 0.0,
             blocked_lateral_speed_mps: 0.0,
             memory_depth_frac: [0.7, 1.75],
-            memory_windows: 40,
+            memory_windows: 0,
         }
     }
 }
