@@ -3,7 +3,8 @@
 
 Ray announces and binds the host's external address even when told
 127.0.0.1, so the only way to keep every packet on loopback is a namespace
-without any other interface (../shared/DEPENDENCIES.md). Everything runs
+without any other interface (docs/dependencies.md, "Ray binds to the
+machine's own interface address"). Everything runs
 under ``ip netns exec`` (root): the head, more nodes, and the drivers.
 
 Nothing here stops processes by name (``ray stop`` would stop every Ray

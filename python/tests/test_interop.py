@@ -151,8 +151,9 @@ def test_expelliarmus_reads_blurnavs_raw_files(prophesee, tmp_path, fmt):
         # expelliarmus' layout (t i8, x i2, y i2, p u1, aligned) reads as is.
         np.testing.assert_array_equal(got, want)
     else:
-        # expelliarmus 1.1.12 misplaces EVT 3.0 TIME_HIGH steps (it spreads
-        # the shared Gen4.1 recording's 8.8 ms over 53.9 ms, see
-        # ../shared/data/README.md); the events themselves agree.
+        # expelliarmus 1.1.12 misplaces EVT 3.0 TIME_HIGH steps: on the
+        # shared Gen4.1 recording its timestamps spread the recording over
+        # several times its real span. The events themselves (x, y,
+        # polarity, order) agree.
         for name in ("x", "y", "on"):
             np.testing.assert_array_equal(got[name], want[name])

@@ -53,9 +53,9 @@ pub struct TrialConfig {
     /// (events of that step discarded), so each pixel keeps the hysteresis
     /// state it would have on a real sensor. `random-phase` resets every
     /// window to a random steady-state phase (docs/design.md §4's fast mode); on
-    /// rendered forest frames it over-counts by about 2× against
-    /// continuous emulation (see blurnav-esim's `tests/rendered.rs`), so
-    /// it is not the default.
+    /// rendered forest frames it over-counts against continuous emulation
+    /// (blurnav-esim's `tests/rendered.rs` measures by how much), so it is
+    /// not the default.
     pub window_start: WindowStart,
     /// Sensor-to-command latency, µs: a window's command starts to act
     /// this long after the window closes (until then the previous command
@@ -102,8 +102,8 @@ impl Default for TrialConfig {
 /// Longest accepted latency, µs.
 const MAX_LATENCY_US: i64 = 1_000_000;
 
-/// [`TrialConfig::latency_us`]'s default: 1 ms of USB transport plus
-/// 0.2 ms of perception, µs.
+/// [`TrialConfig::latency_us`]'s default, µs: one USB transport delay plus
+/// the perception step's time, rounded up (see [`TrialConfig::latency_us`]).
 pub const DEFAULT_LATENCY_US: i64 = 1200;
 
 impl TrialConfig {
