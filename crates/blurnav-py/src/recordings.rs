@@ -124,48 +124,67 @@ fn read_array<'py>(
     }
 }
 
-/// Events of a fresh array filled while a second thread touches the next
-/// as many (8 MiB of records).
-const PREFAULT_EVENTS: usize = (8 << 20) / PackedEvent::BYTES;
-
-/// Records between two touches: one per 4 KiB page.
-const PAGE_EVENTS: usize = 4096 / PackedEvent::BYTES;
+/// Bytes the populating thread asks the kernel for at a time: large
+/// enough to spread a call's cost over many pages, small enough that it
+/// stops soon after the decoder is done.
+#[cfg(target_os = "linux")]
+const POPULATE_CHUNK_BYTES: usize = 8 << 20;
 
 /// [`fill_records`] into memory never written before (a new whole-file
-/// array): the first write to each page costs a fault in which the kernel
-/// zeroes it, so while the decoder fills one stretch of the array a scoped
-/// thread touches the next, and the zeroing runs on another core instead
-/// of between decoded batches. Without a second thread (it cannot be
-/// started) the decoder simply takes the faults itself.
+/// array). The first write to each page costs a fault in which the kernel
+/// zeroes it, as much work as decoding a fast format; so while the decoder
+/// fills the array from the front, a scoped thread has the kernel fault in
+/// the pages ahead, and the zeroing runs on another core. Where that
+/// cannot be done (not Linux, no second thread) the decoder takes the
+/// faults itself.
 fn fill_fresh(
     reader: &mut EventReader,
     records: &mut [PackedEvent],
     first_index: u64,
 ) -> PyResult<(usize, bool)> {
-    let mut len = 0;
-    let mut rest = records;
-    while !rest.is_empty() {
-        let (now, later) = rest.split_at_mut(rest.len().min(PREFAULT_EVENTS));
-        let ahead = later.len().min(PREFAULT_EVENTS);
-        let (n, end) = std::thread::scope(|s| {
-            if ahead > 0 {
-                let touch = &mut later[..ahead];
-                // A thread that cannot start only loses the head start.
-                let _ = std::thread::Builder::new().spawn_scoped(s, move || {
-                    for r in touch.iter_mut().step_by(PAGE_EVENTS) {
-                        *r = PackedEvent::default();
-                    }
-                });
-            }
-            fill_records(reader, now, first_index + len as u64)
-        })?;
-        len += n;
-        if end {
-            return Ok((len, true));
-        }
-        rest = later;
+    #[cfg(target_os = "linux")]
+    {
+        use std::sync::atomic::{AtomicBool, Ordering};
+        let done = AtomicBool::new(false);
+        let region = (records.as_mut_ptr() as usize, std::mem::size_of_val(records));
+        std::thread::scope(|s| {
+            // A thread that cannot start only loses the head start.
+            let _ = std::thread::Builder::new().spawn_scoped(s, || populate(region, &done));
+            let filled = fill_records(reader, records, first_index);
+            done.store(true, Ordering::Relaxed);
+            filled
+        })
     }
-    Ok((len, false))
+    #[cfg(not(target_os = "linux"))]
+    fill_records(reader, records, first_index)
+}
+
+/// Fault in the whole pages of `(address, bytes)` as writable, a chunk
+/// at a time, until `done`; stops at the first refusal (a kernel before
+/// 5.14 has no `MADV_POPULATE_WRITE`). The crate's one `unsafe`: two libc
+/// calls that no maintained crate wraps safely (rustix's `madvise` is
+/// `unsafe` too).
+#[cfg(target_os = "linux")]
+#[allow(unsafe_code)]
+fn populate((address, bytes): (usize, usize), done: &std::sync::atomic::AtomicBool) {
+    // SAFETY: sysconf has no preconditions.
+    let page = match usize::try_from(unsafe { libc::sysconf(libc::_SC_PAGESIZE) }) {
+        Ok(p) if p.is_power_of_two() => p,
+        _ => return,
+    };
+    let mut at = address.next_multiple_of(page);
+    let end = (address + bytes) & !(page - 1);
+    while at < end && !done.load(std::sync::atomic::Ordering::Relaxed) {
+        let n = (end - at).min(POPULATE_CHUNK_BYTES);
+        // SAFETY: `at..at + n` is whole pages inside the array being
+        // filled. MADV_POPULATE_WRITE only faults pages in (a page already
+        // present is left as it is, a fresh one is zero either way): it
+        // neither reads nor changes a byte the decoder writes.
+        if unsafe { libc::madvise(at as *mut libc::c_void, n, libc::MADV_POPULATE_WRITE) } != 0 {
+            return;
+        }
+        at += n;
+    }
 }
 
 /// Fill `records` from the front with the reader's next events, a batch
