@@ -9,7 +9,10 @@ at least --min-events events (10 M by default; 26-81 MB files) and written
 by blurnav: AEDAT4 with LZ4 (the DVXplorer recording), EVT 3.0 (the Gen4.1
 recording) and EVT 2.0 (the Gen3 recording). Every reader runs once per
 round, rounds alternate readers, and each reader's best round is reported
-(events / wall-clock seconds, the file in the page cache). The readers:
+(events / wall-clock seconds, the file in the page cache); the ratios to
+the Rust decoder are given both as best over best and as the median of
+each round's ratio to the decoder's run in the same round (paired, so a
+slow spell of a shared machine moves both). The readers:
 
 - blurnav.read: the whole file into one numpy array (Rust's decoder writes
   the records straight into numpy's memory);
@@ -17,9 +20,14 @@ round, rounds alternate readers, and each reader's best round is reported
 - blurnav.read_into: `Reader.read_into` refilling one caller-owned array of
   16 Ki events (no allocation per batch);
 - Rust decode: the `decode_file` example of blurnav-io, the decoder alone
-  into one reused batch, from the bytes in memory (the README's figure);
+  into one reused batch, from the bytes in memory (the README's figure;
+  the batch stays in cache, so this is the decoder's own speed);
+- Rust decode, whole file: the same example with `--whole`, the decoder
+  filling one new buffer of the whole recording's records (the memory
+  from the allocator, as numpy.empty gives blurnav.read): the Rust form of
+  blurnav.read's job, paying for fresh memory as it does;
 - Rust read_all: the `read_file` example, `OpenOptions::read_all`, the whole
-  file into one `EventBuffer` (the Rust form of blurnav.read's job);
+  file into one `EventBuffer` (columns, grown as it fills);
 - faery (`events_stream_from_file(...).to_array()`), dv-processing
   (`MonoCameraRecording`, batches concatenated) and expelliarmus
   (`Wizard(...).read()`), each on the formats it reads.
@@ -30,6 +38,7 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import statistics
 import subprocess
 import sys
 import time
@@ -51,6 +60,12 @@ INPUTS = [
 ]
 
 
+#: The Rust run each blurnav reader is held against: the same job. A whole
+#: recording into new memory against the decoder filling new memory; a
+#: stream into reused memory against the decoder into its reused batch.
+BASELINES = {"blurnav.read": "Rust decode, whole"}
+
+
 def make_input(src: Path, fmt: str, out: Path, min_events: int) -> int:
     """The recording repeated (each copy shifted past the previous) to at
     least `min_events` events, written by blurnav as `fmt`."""
@@ -70,10 +85,10 @@ def rust_example(name: str) -> Path:
     return REPO / "target" / "release" / "examples" / name
 
 
-def rust_rate(example: str, path: Path, repeat: int) -> float:
+def rust_rate(example: str, path: Path, repeat: int, *flags: str) -> float:
     """Mev/s the example prints (`… : X Mev/s`)."""
     out = subprocess.run(
-        [os.fspath(rust_example(example)), os.fspath(path), str(repeat)],
+        [os.fspath(rust_example(example)), os.fspath(path), str(repeat), *flags],
         capture_output=True,
         text=True,
         check=True,
@@ -171,7 +186,7 @@ def main(argv: Optional[list[str]] = None) -> int:
     args.dir.mkdir(parents=True, exist_ok=True)
     print(f"blurnav {blurnav.__version__}, numpy {np.__version__}, Python {sys.version.split()[0]}")
     print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
-    results: list[tuple[str, int, int, dict[str, float]]] = []
+    results: list[tuple[str, int, int, list[dict[str, float]]]] = []
     for name, src, fmt, file in INPUTS:
         path = args.dir / file
         n = make_input(DATA / src, fmt, path, args.min_events)
@@ -180,31 +195,36 @@ def main(argv: Optional[list[str]] = None) -> int:
             "blurnav.open": lambda p=path: timed(lambda: blurnav_batches(p)),
             "blurnav.read_into": lambda p=path: timed(lambda: blurnav_read_into(p)),
             "Rust decode": lambda p=path: rust_rate("decode_file", p, 1),
+            "Rust decode, whole": lambda p=path: rust_rate("decode_file", p, 1, "--whole"),
             "Rust read_all": lambda p=path: rust_rate("read_file", p, 1),
         }
         for peer, read in peers(path, fmt).items():
             readers[peer] = lambda r=read: timed(r)
-        best = {k: 0.0 for k in readers}
-        for _ in range(args.rounds):
-            for k, run in readers.items():
-                best[k] = max(best[k], run())
-        results.append((name, n, path.stat().st_size, best))
+        rounds = [{k: run() for k, run in readers.items()} for _ in range(args.rounds)]
+        results.append((name, n, path.stat().st_size, rounds))
     print(f"load average after:  {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     print(f"\nbest of {args.rounds} rounds, Mev/s (events / wall-clock s, files cached)\n")
-    for name, n, size, best in results:
+    for name, n, size, rounds in results:
+        best = {k: max(r[k] for r in rounds) for k in rounds[0]}
         print(f"{name}: {n / 1e6:.2f} M events, {size / 1e6:.1f} MB")
         for k, v in best.items():
-            print(f"  {k:17} {v:8.1f}")
-        read = best["blurnav.read"]
-        print(f"  blurnav.read / Rust read_all       {read / best['Rust read_all']:5.2f}x")
+            print(f"  {k:19} {v:8.1f}")
+        print(f"  {'ratio':40} best/best  median of rounds")
         for k in ("blurnav.read", "blurnav.open", "blurnav.read_into"):
-            ratio = best[k] / best["Rust decode"]
-            target = ">= 0.8x" if ratio >= 0.8 else "under 0.8x"
-            print(f"  {k:17} / Rust decode {ratio:5.2f}x  ({target})")
+            own = BASELINES.get(k, "Rust decode")
+            for base in dict.fromkeys((own, "Rust decode")):
+                med = statistics.median(r[k] / r[base] for r in rounds)
+                target = ""
+                if base == own:
+                    target = "  (>= 0.8x)" if med >= 0.8 else "  (under 0.8x)"
+                ratio = best[k] / best[base]
+                print(f"  {k + ' / ' + base:40} {ratio:5.2f}x     {med:5.2f}x{target}")
+        read = best["blurnav.read"]
+        print(f"  {'blurnav.read / Rust read_all':40} {read / best['Rust read_all']:5.2f}x")
         for k in best:
             if k.startswith(("blurnav", "Rust")):
                 continue
-            print(f"  blurnav.read / {k:19} {read / best[k]:5.2f}x")
+            print(f"  {'blurnav.read / ' + k:40} {read / best[k]:5.2f}x")
         print()
     return 0
 

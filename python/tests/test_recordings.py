@@ -363,6 +363,26 @@ def test_negative_times_from_a_file_name_the_event(tmp_path):
         blurnav.read(path)
 
 
+def test_negative_times_in_aedat4_are_caught_on_every_path(tmp_path, cli):
+    # AEDAT4's decoder checks each packet's signs as it reads it, and the
+    # separate check is skipped while it found none: the event must still
+    # be named, whichever path reads it.
+    csv = tmp_path / "neg.csv"
+    csv.write_text("t_us,x,y,p\n5,1,1,1\n-3,2,2,0\n7,3,3,1\n")
+    path = tmp_path / "neg.aedat4"
+    run_cli(cli, "convert", csv, path)
+    with pytest.raises(ValueError, match=r"event 1: t = -3 µs is negative"):
+        blurnav.read(path)
+    with blurnav.open(path) as r, pytest.raises(ValueError, match=r"event 1: t = -3 µs"):
+        r.next_batch()
+    with blurnav.open(path) as r, pytest.raises(ValueError, match=r"event 1: t = -3 µs"):
+        r.read_into(np.empty(4, blurnav.EVENT_DTYPE))
+    fine = tmp_path / "fine.aedat4"
+    csv.write_text("t_us,x,y,p\n5,1,1,1\n6,2,2,0\n7,3,3,1\n")
+    run_cli(cli, "convert", csv, fine)
+    assert blurnav.read(fine).events["t"].tolist() == [5, 6, 7]
+
+
 def test_formats_table():
     names = {f.name: f for f in blurnav.formats()}
     assert {"aedat4", "evt2", "evt3", "text", "csv", "npy"} <= set(WRITABLE)

@@ -52,7 +52,8 @@ pub fn dispatch<R>(f: impl FnOnce() -> R) -> R {
     #[cfg(target_arch = "x86_64")]
     {
         if wide_active() {
-            // The one `unsafe` of the library crates: std offers no safe
+            // The one `unsafe` of the Rust library crates (the Python
+            // bindings have one more, for `madvise`): std offers no safe
             // way to call a function compiled for a CPU feature the build
             // does not assume, and no well-kept crate wraps this idiom
             // without pulling in a SIMD framework.

@@ -55,6 +55,14 @@ pub(crate) trait Decoder: Send {
         false
     }
 
+    /// True when every event decoded so far is known to lie at or after
+    /// 0 µs without a pass over them: the decoder checked as it went
+    /// (AEDAT4). Formats with unsigned time need not say so (see
+    /// [`Format::time_is_unsigned`]).
+    fn times_known_nonnegative(&self) -> bool {
+        false
+    }
+
     /// Move to the first packet that may hold events at or after `t_us`,
     /// by the time index. Called only when
     /// [`has_time_index`](Decoder::has_time_index) is true.
@@ -215,6 +223,16 @@ impl EventReader {
     /// no index.
     pub fn has_time_index(&self) -> bool {
         self.decoder.has_time_index()
+    }
+
+    /// True when every event delivered so far is known to lie at or after
+    /// 0 µs, so a caller that stores time unsigned (faery's layout, as
+    /// [`next_packed`](Self::next_packed) fills it) can skip checking: the
+    /// format's time is unsigned ([`Format::time_is_unsigned`]), or the
+    /// decoder checked each packet as it read it (AEDAT4). False means
+    /// "not known", not "there is one".
+    pub fn times_known_nonnegative(&self) -> bool {
+        self.meta.format.time_is_unsigned() || self.decoder.times_known_nonnegative()
     }
 
     /// Continue reading at the first event with `t >= t_us` (forward or

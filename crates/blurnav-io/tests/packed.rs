@@ -359,3 +359,46 @@ fn formats_with_unsigned_time_never_decode_a_negative_one() {
         assert!(!format.time_is_unsigned(), "{format:?}");
     }
 }
+
+#[test]
+fn aedat4_knows_whether_a_time_before_zero_was_read() {
+    // The Python layer skips its sign check on AEDAT4 only while the
+    // decoder says no packet held a negative time; a file with one must
+    // turn that off by the time the event is delivered.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let meta = Metadata {
+        width: Some(64),
+        height: Some(48),
+        ..Metadata::default()
+    };
+    let ev = |t_us| Event {
+        t_us,
+        x: 1,
+        y: 2,
+        on: true,
+    };
+    for (name, times, known) in [
+        ("plain", vec![0, 5, 9], true),
+        ("negative", vec![4, -3, 9], false),
+    ] {
+        let path = dir.path().join(format!("{name}.aedat4"));
+        let events: EventBuffer = times.iter().map(|&t| ev(t)).collect();
+        blurnav_io::WriteOptions::new()
+            .format(Format::Aedat4)
+            .metadata(&meta)
+            .write_all(&path, &events)
+            .expect("write");
+        let mut r = blurnav_io::open(&path).expect("open");
+        let mut out = vec![PackedEvent::default(); 8];
+        assert_eq!(r.next_packed(&mut out).expect("decode"), 3, "{name}");
+        assert_eq!(r.times_known_nonnegative(), known, "{name}");
+        let ts: Vec<i64> = out[..3].iter().map(PackedEvent::t_us).collect();
+        assert_eq!(ts, times, "{name}");
+    }
+    let csv = dir.path().join("any.csv");
+    std::fs::write(&csv, "t_us,x,y,p\n1,1,1,1\n").expect("write");
+    let mut r = blurnav_io::open(&csv).expect("open");
+    assert!(!r.times_known_nonnegative(), "text: not known");
+    let mut b = EventBuffer::new();
+    assert!(r.next_batch(&mut b).expect("decode"));
+}

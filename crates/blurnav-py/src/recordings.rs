@@ -146,7 +146,10 @@ fn fill_fresh(
     {
         use std::sync::atomic::{AtomicBool, Ordering};
         let done = AtomicBool::new(false);
-        let region = (records.as_mut_ptr() as usize, std::mem::size_of_val(records));
+        let region = (
+            records.as_mut_ptr() as usize,
+            std::mem::size_of_val(records),
+        );
         std::thread::scope(|s| {
             // A thread that cannot start only loses the head start.
             let _ = std::thread::Builder::new().spawn_scoped(s, || populate(region, &done));
@@ -197,15 +200,15 @@ fn fill_records(
     first_index: u64,
 ) -> PyResult<(usize, bool)> {
     let batch = reader.batch_events();
-    // A second pass over the records just written is a large share of a
-    // fast decoder's time; formats whose time is unsigned need none.
-    let unsigned = reader.metadata().format.time_is_unsigned();
     let mut irq = Interrupts::new();
     let mut len = 0;
     while len < records.len() {
         let end = records.len().min(len + batch);
         let n = reader.next_packed(&mut records[len..end]).or_raise()?;
-        if !unsigned {
+        // A second pass over the records just written is a large share of
+        // a fast decoder's time: skipped where the reader knows there is
+        // no negative time.
+        if !reader.times_known_nonnegative() {
             events::check_packed_times(&records[len..len + n], first_index + len as u64)
                 .map_err(NegativeTime::into_err)?;
         }
@@ -497,7 +500,7 @@ impl Reader {
         out.fill(|records, _| {
             py.detach(|| {
                 n = reader.next_packed(records).or_raise()?;
-                if !reader.metadata().format.time_is_unsigned() {
+                if !reader.times_known_nonnegative() {
                     events::check_packed_times(&records[..n], first)
                         .map_err(NegativeTime::into_err)?;
                 }

@@ -75,6 +75,8 @@ struct Aedat4Decoder {
     /// [`MAX_KEPT_FAULTS`]; `skipped_dropped` counts the rest).
     skipped: Vec<Fault>,
     skipped_dropped: u64,
+    /// A packet located so far held an event before 0 µs.
+    negative_time_seen: bool,
 }
 
 /// Skipped-packet faults kept between two takes: a flood of bad packets
@@ -207,6 +209,7 @@ pub(crate) fn open(src: Box<dyn Source>) -> FResult<(Metadata, Box<dyn Decoder>)
         indexed: false,
         window: None,
         undelivered: 0..0,
+        negative_time_seen: false,
         skip_bad_packets: false,
         skipped: Vec::new(),
         skipped_dropped: 0,
@@ -393,35 +396,47 @@ impl Aedat4Decoder {
     }
 }
 
-/// The fault of the first record with a negative coordinate in `records`
-/// (a packet's event records), if any: the whole packet is checked
-/// before any of it is delivered, so how it is split into batches never
-/// changes what comes out. One OR over the records (a reduction that
-/// vectorizes) finds whether there is one; only then are they searched.
-fn negative_coordinates(records: &[u8]) -> Option<String> {
+/// What one pass over a packet's event records finds: the fault of the
+/// first record with a negative coordinate, if any (the whole packet is
+/// checked before any of it is delivered, so how it is split into batches
+/// never changes what comes out), and whether any record's time is before
+/// 0 µs. One OR over the records (a reduction that vectorizes) finds
+/// whether there is either; only then are they searched.
+fn check_records(records: &[u8]) -> (Option<String>, bool) {
     let (recs, _) = records.as_chunks::<EVENT_RECORD_BYTES>();
+    let word = |e: &[u8; EVENT_RECORD_BYTES], at: usize| {
+        u64::from_le_bytes([
+            e[at],
+            e[at + 1],
+            e[at + 2],
+            e[at + 3],
+            e[at + 4],
+            e[at + 5],
+            e[at + 6],
+            e[at + 7],
+        ])
+    };
     // `inline(always)`: the body reaches the AVX2 copy only when inlined.
-    let or = blurnav_core::simd::dispatch(
+    let (or_t, or_w1) = blurnav_core::simd::dispatch(
         #[inline(always)]
         || {
-            recs.iter().fold(0u64, |a, e| {
-                a | u64::from_le_bytes([e[8], e[9], e[10], e[11], e[12], e[13], e[14], e[15]])
-            })
+            recs.iter()
+                .fold((0u64, 0u64), |(t, w1), e| (t | word(e, 0), w1 | word(e, 8)))
         },
     );
+    let negative_time = or_t >> 63 != 0;
     // Bits 15 and 31 of the records' second words: the signs of x and y.
-    if or & 0x8000_8000 == 0 {
-        return None;
+    if or_w1 & 0x8000_8000 == 0 {
+        return (None, negative_time);
     }
-    let e = recs
-        .iter()
-        .find(|e| e[9] & 0x80 != 0 || e[11] & 0x80 != 0)?;
-    let t = i64::from_le_bytes([e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7]]);
+    let Some(e) = recs.iter().find(|e| e[9] & 0x80 != 0 || e[11] & 0x80 != 0) else {
+        return (None, negative_time);
+    };
+    let t = word(e, 0) as i64;
     let x = i16::from_le_bytes([e[8], e[9]]);
     let y = i16::from_le_bytes([e[10], e[11]]);
-    Some(format!(
-        "event at t = {t} has negative coordinates ({x}, {y})"
-    ))
+    let fault = format!("event at t = {t} has negative coordinates ({x}, {y})");
+    (Some(fault), negative_time)
 }
 
 /// An output DV's 16-byte event records (`t i64, x i16, y i16, polarity
@@ -574,9 +589,11 @@ impl Aedat4Decoder {
         let prefixed = size_prefixed(self.inflater.plain()).map_err(bad)?;
         if let Some(records) = flatbuf::event_records(prefixed).map_err(bad)? {
             // `prefixed` starts at `plain[0]`: the range indexes `plain`.
-            if let Some(r) = negative_coordinates(&self.inflater.plain[records.clone()]) {
+            let (fault, negative_time) = check_records(&self.inflater.plain[records.clone()]);
+            if let Some(r) = fault {
                 return Err(bad(r));
             }
+            self.negative_time_seen |= negative_time;
             self.undelivered = records;
         }
         Ok(())
@@ -625,6 +642,10 @@ impl Decoder for Aedat4Decoder {
 
     fn has_time_index(&self) -> bool {
         self.indexed
+    }
+
+    fn times_known_nonnegative(&self) -> bool {
+        !self.negative_time_seen
     }
 
     fn drained(&self) -> bool {
