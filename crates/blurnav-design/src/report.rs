@@ -381,6 +381,7 @@ fn coc_plot(d: &Design) -> LinePlot {
                     o.focal_length_mm, o.f_number, o.focus_distance_m
                 ),
                 points,
+                ..Default::default()
             }
         })
         .collect();
@@ -388,11 +389,13 @@ fn coc_plot(d: &Design) -> LinePlot {
     series.push(Series {
         label: format!("reaction distance {req:.2} m"),
         points: vec![[req, 0.0], [req, COC_PLOT_MAX_PX]],
+        ..Default::default()
     });
     let crit = d.spec.criteria.blur_criterion_px;
     series.push(Series {
         label: format!("in focus: c ≤ {crit} px"),
         points: vec![[z0, crit], [z1, crit]],
+        ..Default::default()
     });
     LinePlot {
         title: "circle of confusion c(Z)".to_owned(),
@@ -416,6 +419,7 @@ fn sr_plot(f: &Flights) -> LinePlot {
             Series {
                 label: format!("{}: {:.0} %", row.label, row.success_rate_pct),
                 points: vec![[x, i.lo], [x, row.success_rate_pct], [x, i.hi]],
+                ..Default::default()
             }
         })
         .collect();

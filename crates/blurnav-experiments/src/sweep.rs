@@ -543,6 +543,7 @@ fn sweep_plot(
             series: vec![Series {
                 label: series_label.to_owned(),
                 points: result.points.iter().map(|p| [p.value, y(p)]).collect(),
+                ..Default::default()
             }],
             log_x,
         },
@@ -568,21 +569,26 @@ fn sr_plot(result: &SweepResult) -> Result<RgbImage, VizError> {
         } else {
             method.to_string()
         };
-        let line = |f: &dyn Fn(&SuccessCell) -> f64| -> Vec<[f64; 2]> {
-            result
-                .points
-                .iter()
-                .filter_map(|p| {
-                    p.cells
-                        .iter()
-                        .find(|c| c.method == method && c.density == density)
-                        .map(|c| [p.value, f(c)])
-                })
-                .collect()
-        };
+        let cells: Vec<(f64, &SuccessCell)> = result
+            .points
+            .iter()
+            .filter_map(|p| {
+                p.cells
+                    .iter()
+                    .find(|c| c.method == method && c.density == density)
+                    .map(|c| (p.value, c))
+            })
+            .collect();
         series.push(Series {
             label,
-            points: line(&|c| c.success_rate_pct),
+            points: cells
+                .iter()
+                .map(|&(x, c)| [x, c.success_rate_pct])
+                .collect(),
+            intervals: cells
+                .iter()
+                .map(|(_, c)| [c.success_rate_ci_pct.lo, c.success_rate_ci_pct.hi])
+                .collect(),
         });
     }
     let (w, h) = SWEEP_PLOT_PX;
@@ -592,12 +598,9 @@ fn sr_plot(result: &SweepResult) -> Result<RgbImage, VizError> {
     plot_lines(
         &LinePlot {
             title: if keys.len() > 1 {
-                format!(
-                    "Success rate vs {} (Wilson 95 % in sweep.csv)",
-                    result.param
-                )
+                format!("Success rate vs {} (Wilson 95 %)", result.param)
             } else {
-                format!("{what} success rate vs {}", result.param)
+                format!("{what} success rate vs {} (Wilson 95 %)", result.param)
             },
             x_label: result.param.axis_label().to_owned(),
             y_label: "success rate (%)".to_owned(),

@@ -215,10 +215,12 @@ fn main() -> Result<(), VizError> {
             Series {
                 label: "defocus".into(),
                 points: ns.iter().map(|&n| [n, 100.0 - 3.0 * n]).collect(),
+                ..Default::default()
             },
             Series {
                 label: "events-pinhole".into(),
                 points: ns.iter().map(|&n| [n, 40.0 + n]).collect(),
+                ..Default::default()
             },
         ],
         log_x: true,
@@ -242,6 +244,7 @@ fn main() -> Result<(), VizError> {
         series: vec![Series {
             label: "F_near / F_far".into(),
             points: ns.iter().map(|&n| [n, 1.0 + 30.0 / n]).collect(),
+            ..Default::default()
         }],
         log_x: true,
     };

@@ -35,16 +35,22 @@ const LOG_X_KEY_POINTS: std::ops::RangeInclusive<usize> = 2..=12;
 const LINE_PX: u32 = 2;
 /// Radius of a point marker, px.
 const POINT_PX: u32 = 3;
+/// Half the width of an error bar's caps, px.
+const CAP_HALF_PX: i32 = 4;
 /// Gap between the plotting area's top right corner and the legend, px.
 const LEGEND_INSET_PX: f32 = 10.0;
 
 /// One line of a [`LinePlot`].
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Series {
     /// Legend text.
     pub label: String,
     /// (x, y) points in drawing order; non-finite points break the line.
     pub points: Vec<[f64; 2]>,
+    /// An error bar per point, `(low, high)` in y, in the order of
+    /// `points` (a success rate's Wilson interval); empty: none. A
+    /// non-finite bound leaves that point without a bar.
+    pub intervals: Vec<[f64; 2]>,
 }
 
 /// A line chart.
@@ -129,11 +135,17 @@ fn xs(plot: &LinePlot) -> impl Iterator<Item = f64> + '_ {
         .flat_map(|s| s.points.iter().filter(|p| finite2(**p)).map(|p| p[0]))
 }
 
-/// Every finite point's y.
+/// Every finite point's y, and its error bar's ends.
 fn ys(plot: &LinePlot) -> impl Iterator<Item = f64> + '_ {
-    plot.series
-        .iter()
-        .flat_map(|s| s.points.iter().filter(|p| finite2(**p)).map(|p| p[1]))
+    plot.series.iter().flat_map(|s| {
+        let points = s.points.iter().filter(|p| finite2(**p)).map(|p| p[1]);
+        let bars = s
+            .points
+            .iter()
+            .zip(&s.intervals)
+            .filter(|(p, b)| finite2(**p) && finite2(**b));
+        points.chain(bars.flat_map(|(_, b)| *b))
+    })
 }
 
 /// On a log axis every finite x must be > 0; the error names the point.
@@ -231,6 +243,23 @@ where
             filled: false,
             stroke_width: LINE_PX,
         };
+        for (p, b) in s.points.iter().zip(&s.intervals) {
+            if !(finite2(*p) && finite2(*b)) {
+                continue;
+            }
+            let (x, (lo, hi)) = (p[0], (b[0].min(b[1]), b[0].max(b[1])));
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![(x, lo), (x, hi)],
+                    style,
+                )))
+                .map_err(err)?;
+            for y in [lo, hi] {
+                let cap = EmptyElement::at((x, y))
+                    + PathElement::new(vec![(-CAP_HALF_PX, 0), (CAP_HALF_PX, 0)], style);
+                chart.draw_series(std::iter::once(cap)).map_err(err)?;
+            }
+        }
         // Non-finite points split the line into runs.
         for run in s.points.split(|p| !finite2(*p)).filter(|r| !r.is_empty()) {
             chart
@@ -263,6 +292,7 @@ mod tests {
             series: vec![Series {
                 label: "defocus".into(),
                 points: vec![[1.4, 90.0], [2.8, 70.0], [22.0, 20.0]],
+                ..Default::default()
             }],
             log_x: true,
         };
@@ -277,5 +307,40 @@ mod tests {
             .map(|e| e.to_string())
             .unwrap_or_default();
         assert!(e.contains("series[0].points[0]"), "{e}");
+    }
+
+    #[test]
+    fn error_bars_reach_their_bounds() {
+        // One point at y = 50 with a bar to 10..90: the bar's colour must
+        // appear far above and below the marker, and the y axis must hold
+        // the whole bar; without the interval it does not.
+        let mut plot = LinePlot {
+            title: "SR vs ΔT".into(),
+            x_label: "window (µs)".into(),
+            y_label: "success rate (%)".into(),
+            // No label: the legend's glyph would add the colour elsewhere.
+            series: vec![Series {
+                label: String::new(),
+                points: vec![[1.0, 50.0], [2.0, 50.0]],
+                intervals: vec![[10.0, 90.0], [f64::NAN, 60.0]],
+            }],
+            log_x: false,
+        };
+        let coloured_rows = |plot: &LinePlot| {
+            let img = plot_lines(plot, 400, 300).unwrap_or_else(|e| panic!("{e}"));
+            let rows: Vec<usize> = (0..img.height)
+                .filter(|&y| {
+                    img.data[y * img.width * 3..(y + 1) * img.width * 3]
+                        .chunks(3)
+                        .any(|c| c == palette(0))
+                })
+                .collect();
+            rows.last().copied().unwrap_or(0) - rows.first().copied().unwrap_or(0)
+        };
+        let with_bars = coloured_rows(&plot);
+        plot.series[0].intervals.clear();
+        let without = coloured_rows(&plot);
+        assert!(with_bars > 150, "bar spans {with_bars} px rows");
+        assert!(without < 20, "a flat line spans {without} px rows");
     }
 }
