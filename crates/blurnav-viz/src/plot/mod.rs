@@ -108,13 +108,19 @@ fn check_size(
     }
 }
 
-/// A tick label with as few decimals as the value needs (up to 3): "5", "2.5", "0.125".
+/// A tick label with as few decimals as the value needs (up to 3): "5",
+/// "2.5", "0.125"; a value under 0.001 in exponent form, "1e-4".
 pub(crate) fn short_num(v: f64) -> String {
     for d in 0..3usize {
         let p = 10f64.powi(d as i32);
         if ((v * p).round() - v * p).abs() < 1e-6 * p.max(v.abs()) {
             return format!("{:.d$}", if v.abs() < 1e-12 { 0.0 } else { v });
         }
+    }
+    if v != 0.0 && v.abs() < 1e-3 {
+        // Three decimals would print it as 0.000 (a noise-free sensor's
+        // 0.0001 Hz on a log axis).
+        return format!("{v:e}");
     }
     format!("{v:.3}")
 }
@@ -177,4 +183,20 @@ where
         .bold_line_style(rgbc(GRID_BOLD))
         .light_line_style(rgbc(GRID_LIGHT))
         .axis_style(rgbc(AXIS));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::short_num;
+
+    #[test]
+    fn tick_labels_keep_what_the_value_needs() {
+        assert_eq!(short_num(5.0), "5");
+        assert_eq!(short_num(2.5), "2.5");
+        assert_eq!(short_num(0.125), "0.125");
+        assert_eq!(short_num(0.043), "0.043");
+        assert_eq!(short_num(0.0), "0");
+        assert_eq!(short_num(0.0001), "1e-4");
+        assert_eq!(short_num(0.00015), "1.5e-4");
+    }
 }
