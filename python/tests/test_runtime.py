@@ -16,9 +16,15 @@ import blurnav
 TIMEOUT_S = 120
 
 
+#: Put first in every child: a job started in the background by a shell
+#: without job control inherits SIGINT ignored, and Python then installs no
+#: KeyboardInterrupt handler, so the Ctrl-C checks would test the launcher.
+SIGINT_HANDLER = "import signal; signal.signal(signal.SIGINT, signal.default_int_handler)\n"
+
+
 def run_python(code: str) -> str:
     proc = subprocess.run(
-        [sys.executable, "-c", textwrap.dedent(code)],
+        [sys.executable, "-c", SIGINT_HANDLER + textwrap.dedent(code)],
         capture_output=True,
         text=True,
         timeout=TIMEOUT_S,
