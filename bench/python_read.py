@@ -11,8 +11,8 @@ recording) and EVT 2.0 (the Gen3 recording). Every reader runs once per
 round, rounds alternate readers, and each reader's best round is reported
 (events / wall-clock seconds, the file in the page cache); the ratios to
 the Rust decoder are given both as best over best and as the median of
-each round's ratio to the decoder's run in the same round (paired, so a
-slow spell of a shared machine moves both). The readers:
+each round's ratio to the decoder's run in the same round (paired: what
+slows one round of a shared machine slows both sides). The readers:
 
 - blurnav.read: the whole file into one numpy array (Rust's decoder writes
   the records straight into numpy's memory);
@@ -21,7 +21,7 @@ slow spell of a shared machine moves both). The readers:
   16 Ki events (no allocation per batch);
 - Rust decode: the `decode_file` example of blurnav-io, the decoder alone
   into one reused batch, from the bytes in memory (the README's figure;
-  the batch stays in cache, so this is the decoder's own speed);
+  the batch stays in cache, so this measures the decoder alone);
 - Rust decode, whole file: the same example with `--whole`, the decoder
   filling one new buffer of the whole recording's records (the memory
   from the allocator, as numpy.empty gives blurnav.read): the Rust form of

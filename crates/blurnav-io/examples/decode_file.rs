@@ -7,8 +7,8 @@
 //! `--packed` fills one reused buffer of packed records (`next_packed`,
 //! the path Python's reader takes) instead, and `--whole` fills one new
 //! buffer holding the whole recording's records (what `blurnav.read`
-//! returns; the timing includes getting that memory from the kernel: an
-//! untimed first pass counts the events). `--from-file` reads the file
+//! returns; getting that memory from the kernel is inside the timed part,
+//! and an untimed first pass counts the events). `--from-file` reads the file
 //! through the page cache as `blurnav.open` does, rather than from bytes
 //! already in memory.
 

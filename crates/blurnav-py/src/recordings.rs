@@ -124,17 +124,17 @@ fn read_array<'py>(
     }
 }
 
-/// Bytes the populating thread asks the kernel for at a time: large
-/// enough to spread a call's cost over many pages, small enough that it
-/// stops soon after the decoder is done.
+/// Bytes the populating thread asks the kernel for at a time: many pages
+/// per call, yet few enough that it stops soon after the decoder is done.
 #[cfg(target_os = "linux")]
 const POPULATE_CHUNK_BYTES: usize = 8 << 20;
 
 /// [`fill_records`] into memory never written before (a new whole-file
 /// array). The first write to each page costs a fault in which the kernel
-/// zeroes it, as much work as decoding a fast format; so while the decoder
-/// fills the array from the front, a scoped thread has the kernel fault in
-/// the pages ahead, and the zeroing runs on another core. Where that
+/// zeroes it, work the decoder would otherwise do between its batches; so
+/// while the decoder fills the array from the front, a scoped thread has
+/// the kernel fault in the pages ahead, and the zeroing runs on another
+/// core. Where that
 /// cannot be done (not Linux, no second thread) the decoder takes the
 /// faults itself.
 fn fill_fresh(
@@ -205,9 +205,8 @@ fn fill_records(
     while len < records.len() {
         let end = records.len().min(len + batch);
         let n = reader.next_packed(&mut records[len..end]).or_raise()?;
-        // A second pass over the records just written is a large share of
-        // a fast decoder's time: skipped where the reader knows there is
-        // no negative time.
+        // The check reads every record just written a second time: skipped
+        // where the reader knows there is no negative time.
         if !reader.times_known_nonnegative() {
             events::check_packed_times(&records[len..len + n], first_index + len as u64)
                 .map_err(NegativeTime::into_err)?;
