@@ -139,13 +139,18 @@ fn xs(plot: &LinePlot) -> impl Iterator<Item = f64> + '_ {
 fn ys(plot: &LinePlot) -> impl Iterator<Item = f64> + '_ {
     plot.series.iter().flat_map(|s| {
         let points = s.points.iter().filter(|p| finite2(**p)).map(|p| p[1]);
-        let bars = s
-            .points
-            .iter()
-            .zip(&s.intervals)
-            .filter(|(p, b)| finite2(**p) && finite2(**b));
-        points.chain(bars.flat_map(|(_, b)| *b))
+        points.chain(error_bars(s).flat_map(|(_, lo, hi)| [lo, hi]))
     })
+}
+
+/// A series' error bars to draw, `(x, low, high)`: those whose point and
+/// both bounds are finite.
+fn error_bars(s: &Series) -> impl Iterator<Item = (f64, f64, f64)> + '_ {
+    s.points
+        .iter()
+        .zip(&s.intervals)
+        .filter(|(p, b)| finite2(**p) && finite2(**b))
+        .map(|(p, b)| (p[0], b[0].min(b[1]), b[0].max(b[1])))
 }
 
 /// On a log axis every finite x must be > 0; the error names the point.
@@ -243,11 +248,7 @@ where
             filled: false,
             stroke_width: LINE_PX,
         };
-        for (p, b) in s.points.iter().zip(&s.intervals) {
-            if !(finite2(*p) && finite2(*b)) {
-                continue;
-            }
-            let (x, (lo, hi)) = (p[0], (b[0].min(b[1]), b[0].max(b[1])));
+        for (x, lo, hi) in error_bars(s) {
             chart
                 .draw_series(std::iter::once(PathElement::new(
                     vec![(x, lo), (x, hi)],
