@@ -15,7 +15,6 @@ VENV="${BLURNAV_CI_VENV:-target/ci-venv}"
 if [ ! -x "$VENV/bin/python" ]; then
     python3 -m venv "$VENV"
 fi
-export PIP_NO_CACHE_DIR=1
 # Wheels only: all three ship manylinux wheels, so nothing builds here.
 "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check --only-binary=:all: \
     "dv-processing==2.1.1" "faery==0.7.1" "pymavlink==2.4.50"
