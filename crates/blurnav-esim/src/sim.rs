@@ -643,6 +643,23 @@ impl Band {
         let t1_rel = step.t0_rel_us + f64::from(step.dt_us);
         for (x, &l1) in log_row.iter().enumerate() {
             let i = r * w + x;
+            // Most pixels neither cross a threshold nor have a noise event
+            // due in an interval; for them the general path below only
+            // moves the previous sample, so take that shortcut first.
+            let noise_due = self.noise_next_us.get(i).is_some_and(|&t| t <= t1_rel);
+            let px = &mut self.px;
+            if !noise_due
+                && let (Some(&lr), Some(lp), Some(&con), Some(&coff)) = (
+                    px.l_ref.get(i),
+                    px.l_prev.get_mut(i),
+                    px.c_on.get(i),
+                    px.c_off.get(i),
+                )
+                && stays_inside(lr, con, coff, *lp, l1)
+            {
+                *lp = l1;
+                continue;
+            }
             self.noise_events.clear();
             if let Some(next) = self.noise_next_us.get_mut(i)
                 && *next <= t1_rel
@@ -682,6 +699,20 @@ impl Band {
     }
 }
 
+/// Whether a pixel whose log signal moves linearly from `l0` to `l1`
+/// stays strictly between its thresholds `l_ref + c_on` and `l_ref − c_off`
+/// all the way, with a few ulps to spare for the rounding of
+/// [`pixel_general`]'s interpolation: such a pixel fires no signal event in
+/// the interval, whatever its refractory state.
+#[inline(always)]
+fn stays_inside(l_ref: f32, c_on: f32, c_off: f32, l0: f32, l1: f32) -> bool {
+    let (on, off) = (l_ref + c_on, l_ref - c_off);
+    let (lo, hi) = (l0.min(l1), l0.max(l1));
+    let scale = on.abs().max(off.abs()) + lo.abs().max(hi.abs());
+    let slack = 8.0 * f32::EPSILON * scale;
+    off + slack < lo && hi + slack < on
+}
+
 /// The photoreceptor low-pass of one row: each pixel's log signal `l`
 /// moves from its previous value towards the new one by
 /// `α = 1 − exp(−Δt·2π·f_c(I))`, with the cut-off scaled by luminance
@@ -694,9 +725,24 @@ fn lowpass_row(
     prevs: &[f32],
     l: &mut [f32],
 ) {
+    // Where `Δt·2π·f_c ≥ 18`, `exp(−Δt·2π·f_c) < 2⁻²⁵` and α rounds to
+    // exactly 1 in f32: skipping `exp_m1` there changes no bit. The
+    // darkest pixel has the lowest cut-off, so one test covers the row
+    // (the gap between two closed-loop windows is such an interval).
+    let settled = |fc: f64| dt_us * fc >= 18.0;
+    if settled(two_pi_f * dark / (1.0 + dark)) {
+        for (l, &lp) in l.iter_mut().zip(prevs) {
+            *l = lp + (*l - lp);
+        }
+        return;
+    }
     for ((l, &lp), &i) in l.iter_mut().zip(prevs).zip(input) {
         let fc = two_pi_f * (f64::from(i.max(0.0)) + dark) / (1.0 + dark);
-        let alpha = -(-dt_us * fc).exp_m1() as f32;
+        let alpha = if settled(fc) {
+            1.0
+        } else {
+            -(-dt_us * fc).exp_m1() as f32
+        };
         *l = lp + alpha * (*l - lp);
     }
 }
@@ -1783,6 +1829,85 @@ pub(crate) fn retain_signal_from(events: &mut EventBuffer, start: usize) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Where [`stays_inside`] holds, [`pixel_general`] without noise fires
+    /// nothing and keeps the reference and the ready time, whatever the
+    /// refractory state: the shortcut in [`Band::row_general`] is exact.
+    /// Signals are drawn a few ulps either side of the thresholds, where
+    /// the interpolation's rounding could matter.
+    #[test]
+    fn quiet_shortcut_matches_the_general_path() {
+        let step = Step {
+            t0_us: 10_000,
+            dt_us: 1000,
+            t0_rel_us: 5000.0,
+            pending_phase: false,
+            use_hist: false,
+            noise_seed: 0,
+        };
+        let (mut inside, mut near) = (0, 0);
+        for k in 0..400_000u64 {
+            let u = |j: u64| unit(hash(7, Stream::Phase, k, j)) as f32;
+            let (l_ref, c_on, c_off) = (4.0 * u(0) - 2.0, 0.1 + 0.3 * u(1), 0.1 + 0.3 * u(2));
+            // Near a threshold within ±64 ulps, or anywhere in the band.
+            let edge = |j: u64| {
+                let t = if u(j) < 0.5 {
+                    l_ref + c_on
+                } else {
+                    l_ref - c_off
+                };
+                let ulps = (u(j + 1) * 128.0) as i32 - 64;
+                f32::from_bits((t.to_bits() as i32 + ulps) as u32)
+            };
+            let anywhere = |j: u64| l_ref - c_off + (c_on + c_off) * u(j);
+            let l0 = if k % 3 == 0 { edge(3) } else { anywhere(3) };
+            let l1 = if k % 3 == 1 { edge(5) } else { anywhere(5) };
+            let ready = step.t0_us + (1500.0 * u(7)) as i64 - 400;
+            let mut p = Pixel {
+                l_ref,
+                l_prev: l0,
+                c_on,
+                c_off,
+            };
+            if !stays_inside(l_ref, c_on, c_off, l0, l1) {
+                continue;
+            }
+            inside += 1;
+            near += usize::from(k % 3 != 2);
+            let (mut raw, mut counts) = (RawBuf::default(), EventCounts::default());
+            let got = pixel_general(&mut p, l1, ready, 200, &[], &step, 0, &mut raw, &mut counts);
+            assert_eq!(
+                (raw.len, got, p.l_ref, p.l_prev),
+                (0, ready, l_ref, l1),
+                "case {k}"
+            );
+        }
+        assert!(inside > 100_000 && near > 10_000, "{inside} {near}");
+    }
+
+    /// The low-pass's α is exactly 1 in f32 wherever the row shortcut
+    /// skips `exp_m1`.
+    #[test]
+    fn settled_low_pass_is_exactly_one() {
+        for k in 0..100_000 {
+            let x = 18.0 + f64::from(k) * 1e-3;
+            assert_eq!(-(-x).exp_m1() as f32, 1.0, "{x}");
+        }
+        // And the row shortcut gives what the per-pixel formula gives.
+        let input: Vec<f32> = (0..64).map(|i| i as f32 / 40.0).collect();
+        let prevs: Vec<f32> = (0..64).map(|i| (i as f32 * 0.37).sin()).collect();
+        let target: Vec<f32> = (0..64).map(|i| (i as f32 * 0.11).cos()).collect();
+        for dt_us in [1000.0, 30_000.0, 49_000.0] {
+            let lowpass = (std::f64::consts::TAU * 1500.0 * 1e-6, 20.0 / 255.0);
+            let mut got = target.clone();
+            lowpass_row(lowpass, dt_us, &input, &prevs, &mut got);
+            for (j, ((&g, &lp), &l)) in got.iter().zip(&prevs).zip(&target).enumerate() {
+                let fc = lowpass.0 * (f64::from(input[j]) + lowpass.1) / (1.0 + lowpass.1);
+                let alpha = -(-dt_us * fc).exp_m1() as f32;
+                assert_eq!(g, lp + alpha * (l - lp), "dt {dt_us} pixel {j}");
+            }
+        }
+    }
 
     #[test]
     fn retain_signal_keeps_order() {
