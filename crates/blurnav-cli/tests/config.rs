@@ -114,12 +114,13 @@ fn the_old_flat_defaults_load_as_the_defaults() {
     );
     let loaded = blurnav_eval::BlurnavConfig::load(&old).expect("the old file loads");
     // The file was written when the emulator's default was the noise-free
-    // sensor and it spells `[esim]` out, so that part keeps the file's
-    // values; every other part is today's defaults.
-    let expected = blurnav_eval::BlurnavConfig {
+    // sensor and the clearance margin 0.05 m, and it spells both out, so
+    // those keep the file's values; everything else is today's defaults.
+    let mut expected = blurnav_eval::BlurnavConfig {
         esim: blurnav_esim::EsimConfig::default(),
         ..blurnav_eval::BlurnavConfig::default()
     };
+    expected.perception.policy.clearance_margin_m = 0.05;
     assert_eq!(loaded, expected);
     let out = blurnav(&["config", "--check", old.to_str().expect("utf-8 path")]);
     assert!(

@@ -94,8 +94,14 @@ pub struct RobotSpec {
     /// Largest braking deceleration, m/s² (used when `avoidance` is `stop`
     /// or `either`). Default 5.36.
     pub max_braking_m_s2: f64,
-    /// Clearance kept beside an obstacle on top of the radius, m.
-    /// Default 0.05 (the policy's `clearance_margin_m`).
+    /// Clearance kept beside an obstacle on top of the radius, m; the
+    /// reaction model dodges by it and the flights fly the policy with it.
+    /// Default 0.05, the margin the design model and its checks were built
+    /// with. The benchmark's policy has since kept 0.15
+    /// (`clearance_margin_m`); at 0.15 the field-of-view criterion (two
+    /// robot corridors across the view at Z_f) would reject the paper's
+    /// 35 mm lens (a 1.54 m view against 1.60 m) that the closed loop
+    /// flies with that margin.
     pub clearance_margin_m: f64,
     /// How the robot avoids: `dodge`, `stop` or `either`. Default `dodge`.
     pub avoidance: Avoidance,

@@ -42,6 +42,11 @@ fn half_width_rad() -> f64 {
     (0.3f64 / 1.5).atan()
 }
 
+/// The clearance margin the geometry of the tests below is drawn for:
+/// 0.3 m of clearance with the default 0.25 m radius (the default margin
+/// is wider, which only moves where a trunk starts to block).
+const MARGIN_03_M: f64 = 0.05;
+
 #[test]
 fn all_clear_gives_the_goal_bearing() {
     let config = PerceptionConfig::default();
@@ -142,7 +147,8 @@ fn all_blocked_gives_a_defined_brake() {
 #[test]
 fn sharp_band_gives_target_on_the_clear_side() {
     let lens = ThinLens::default().sensor_geometry();
-    let config = PerceptionConfig::default();
+    let mut config = PerceptionConfig::default();
+    config.policy.clearance_margin_m = MARGIN_03_M;
     // A near trunk left of centre, goal ahead: go right of it, with clearance.
     let events = synthetic_window(
         1,
@@ -504,6 +510,7 @@ fn clearance_nearer_than_focus_widens_the_inflation() {
     let at_focus = PerceptionConfig {
         policy: PolicyConfig {
             clearance_distance_m: None,
+            clearance_margin_m: MARGIN_03_M,
             // The live view alone: a robot that never moves would
             // carry its remembered obstacles forever.
             memory_windows: 0,
@@ -516,6 +523,7 @@ fn clearance_nearer_than_focus_widens_the_inflation() {
     let near = PerceptionConfig {
         policy: PolicyConfig {
             clearance_distance_m: Some(1.0),
+            clearance_margin_m: MARGIN_03_M,
             // The live view alone: a robot that never moves would
             // carry its remembered obstacles forever.
             memory_windows: 0,
@@ -566,6 +574,7 @@ fn the_memory_stands_in_only_for_an_obstacle_the_view_has_lost() {
     let config = PerceptionConfig {
         policy: PolicyConfig {
             clearance_distance_m: None,
+            clearance_margin_m: MARGIN_03_M,
             memory_windows: 40,
             ..Default::default()
         },

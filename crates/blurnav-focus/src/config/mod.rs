@@ -334,7 +334,11 @@ pub(crate) fn check_window_us(field: &str, value: i64) -> Result<(), ConfigError
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, DocumentedFields)]
 #[serde(default, deny_unknown_fields)]
 pub struct PolicyConfig {
-    /// Extra clearance each side of the robot, m. Default 0.05.
+    /// Extra clearance each side of the robot, m. Default 0.15: the most
+    /// that keeps the robot's width plus margins (0.8 m) within
+    /// `fill_gap_m`, and on the development trial set the close passes
+    /// (a trunk dodged, then clipped beside the robot) were most of
+    /// defocus's failures (README, "Current results").
     pub clearance_margin_m: f64,
     /// Constant forward speed, m/s. Default 1.5.
     pub forward_speed_mps: f64,
@@ -363,7 +367,7 @@ pub struct PolicyConfig {
     /// leaves an event-free hole inside its outline; filling it stops the
     /// policy from aiming at the hole (a 0.4 m trunk's hole is filled down to
     /// 0.75 m away). Real gaps narrower than this are given up: choose it
-    /// above the robot's width plus margins (0.6 m by default).
+    /// at or above the robot's width plus margins (0.8 m by default).
     pub fill_gap_m: f64,
     /// Blocked column runs narrower than this width at Z_f are dropped as
     /// speckle, m. Default 0.05.
@@ -415,7 +419,7 @@ pub struct PolicyConfig {
     /// Z_f inflates more: the policy must still hold its line when the
     /// obstacle is ~1 m ahead, and a constant angular margin shrinks in
     /// metres as the obstacle nears (0.3 m of clearance seen at Z_f = 1.5 m
-    /// is 0.2 m at 1 m). Default `Some(1.0)` (0.29 rad each side with the
+    /// is 0.2 m at 1 m). Default `Some(1.0)` (0.38 rad each side with the
     /// default radius and margin).
     pub clearance_distance_m: Option<f64>,
     /// Forward speed while dodging (the goal bearing is blocked), m/s;
@@ -451,7 +455,7 @@ pub struct PolicyConfig {
 impl Default for PolicyConfig {
     fn default() -> Self {
         Self {
-            clearance_margin_m: 0.05,
+            clearance_margin_m: 0.15,
             forward_speed_mps: 1.5,
             max_lateral_speed_mps: 1.0,
             lateral_gain: 1.0,
@@ -712,12 +716,16 @@ mod tests {
     #[test]
     fn old_flat_files_load_into_the_parts() {
         // The `[perception]` section `blurnav config --print-defaults` wrote
-        // before the parts existed: exactly today's defaults.
+        // before the parts existed: today's defaults, but for the
+        // clearance margin, whose default has changed since and which the
+        // file spells out.
         let old = include_str!("../../tests/data/perception_flat_defaults.toml");
         let table: toml::Table = toml::from_str(old).unwrap();
         let section = table["perception"].clone();
         let c: PerceptionConfig = section.try_into().unwrap();
-        assert_eq!(c, PerceptionConfig::default());
+        let mut expected = PerceptionConfig::default();
+        expected.policy.clearance_margin_m = 0.05;
+        assert_eq!(c, expected);
 
         // Each old key lands in its part.
         let c: PerceptionConfig = toml::from_str(
