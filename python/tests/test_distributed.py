@@ -39,6 +39,11 @@ EVAL = ["--trials", "6", "--methods", "gt-depth,defocus", "--resolution", "96x72
 SWEEP = ["--param", "aperture", "--values", "1.6,22", "--trials", "2", "--resolution", "96x72"]
 SWEEP += ["--threads", "1"]
 JOBS = 12  # EVAL's trials × methods
+# EVAL at the default 640×480, for the node-loss test: its tasks must
+# outlast the start of a worker on the second node. At 96×72 one node can
+# fly all twelve before the other's worker is up, and then no task ever
+# runs there to be killed.
+EVAL_SLOW = [*EVAL[:4], "--resolution", "640x480", *EVAL[6:]]
 # The longest any wait here may take before a test fails.
 PATIENCE_S = 300
 
@@ -67,6 +72,14 @@ def reference(cli, configs, tmp_path_factory) -> Path:
     """The local `blurnav eval` of EVAL: the files Ray must reproduce."""
     out = tmp_path_factory.mktemp("cli-eval")
     run_cli(cli, "eval", *EVAL, "--config", configs["small"], "--out", out, "--quiet")
+    return out
+
+
+@pytest.fixture(scope="module")
+def reference_slow(cli, configs, tmp_path_factory) -> Path:
+    """The local `blurnav eval` of EVAL_SLOW."""
+    out = tmp_path_factory.mktemp("cli-eval-slow")
+    run_cli(cli, "eval", *EVAL_SLOW, "--config", configs["small"], "--out", out, "--quiet")
     return out
 
 
@@ -323,14 +336,14 @@ def test_failed_trials_on_ray_are_reported_by_id(cluster, configs, tmp_path):
     assert "trial 1 (dense), defocus" in (out / "summary.md").read_text()
 
 
-def test_the_second_node_killed_its_tasks_run_again(cluster, configs, reference, tmp_path):
+def test_the_second_node_killed_its_tasks_run_again(cluster, configs, reference_slow, tmp_path):
     # Last in this file: the cluster has one node after it.
     assert len(cluster.raylets) == 2
     node = cluster.raylets[1]
     out = tmp_path / "ray"
     proc = cluster.popen(
         driver(
-            cluster, "eval", [*EVAL, "--config", os.fspath(configs["small"])], out,
+            cluster, "eval", [*EVAL_SLOW, "--config", os.fspath(configs["small"])], out,
             "--trials-per-task", "1", "--quiet",
         ),
         stdout=subprocess.PIPE,
@@ -351,4 +364,4 @@ def test_the_second_node_killed_its_tasks_run_again(cluster, configs, reference,
         proc.kill()
         raise
     finish(proc)
-    assert_same_benchmark(out, reference)
+    assert_same_benchmark(out, reference_slow)
